@@ -125,20 +125,28 @@ pub fn contact_force<M: NormalModel>(
         let mut s = c.shear;
         let s_len2 = norm2(s);
         if s_len2 > 0.0 {
-            s = sub(s, scale(n, dot(s, n)));
-            let l2 = norm2(s);
-            if l2 > 0.0 {
-                s = scale(s, (s_len2 / l2).sqrt());
-            }
+            let sn = dot(s, n);
+            s = sub(s, scale(n, sn));
+            // Restore the length: factor sqrt(1 / (1 - x)) with x = sin^2 of the turn since the last step. The turn
+            // of one step is tiny, where the series (error < x^5 / 4 < 3e-21) saves the square root.
+            let x = sn * sn / s_len2;
+            let factor = if x < 1e-4 {
+                1.0 + x * (0.5 + x * (0.375 + x * (0.3125 + x * 0.2734375)))
+            } else if x < 1.0 {
+                (1.0 / (1.0 - x)).sqrt()
+            } else {
+                0.0
+            };
+            s = scale(s, factor);
         }
         s = add(s, scale(vt, dt));
         let damping = t.damping + t.damping_per_mass * k.effective_mass;
         let mut ft = scale(add(scale(s, t.stiffness), scale(vt, damping)), -1.0);
-        let ft_len = norm2(ft).sqrt();
+        let ft_len2 = norm2(ft);
         let limit = t.friction * f_n.abs();
-        if ft_len > limit {
+        if ft_len2 > limit * limit {
             // Sliding: the force sits on the Coulomb cone and the spring is what it would take to hold it.
-            ft = scale(ft, if ft_len > 0.0 { limit / ft_len } else { 0.0 });
+            ft = scale(ft, limit / ft_len2.sqrt());
             s = scale(add(ft, scale(vt, damping)), -1.0 / t.stiffness);
         }
         c.shear = s;

@@ -71,9 +71,13 @@ pub struct NeighborState {
     pub start: Vec<u32>,
     pub partner: Vec<u32>,
     pub image: Vec<u8>,
+    /// Histories of the touching slots only, in slot order (dense: the force loop streams through them).
     pub contacts: Vec<ContactState>,
     /// Whether the pair of each slot touches (its contact exists).
     pub active: Vec<bool>,
+    /// First row of each force-loop chunk, and n (chosen at the first evaluation with a given thread count).
+    #[serde(default)]
+    pub thread_bounds: Vec<usize>,
     pub built_positions: Vec<Vec3>,
     pub built_wall_points: Vec<Vec3>,
     pub built_offset: f64,
@@ -118,6 +122,9 @@ pub struct Simulation {
     scratch: Vec<(Vec<Vec3>, Vec<Vec3>)>,
     #[serde(skip)]
     predicted_from: Vec<(Vec3, Vec3)>,
+    /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
+    #[serde(skip)]
+    contact_scratch: Vec<Vec<ContactState>>,
     /// Contact virial per particle slot at the last observed step (half of each pair contact's branch x force on
     /// each body, all of a wall contact's on the particle), N m, row-major 3 x 3: the stress in slabs.
     #[serde(skip)]
@@ -152,6 +159,7 @@ impl Simulation {
             forces_valid: false,
             scratch: Vec::new(),
             predicted_from: Vec::new(),
+            contact_scratch: Vec::new(),
             particle_virial: Vec::new(),
         })
     }
@@ -361,11 +369,12 @@ impl Simulation {
         let mut old: Vec<(u32, u32, ContactState)> = Vec::new();
         let ns = &self.neighbors;
         if ns.valid || !ns.contacts.is_empty() {
+            let mut history = ns.contacts.iter();
             for i in 0..ns.start.len().saturating_sub(1) {
                 for e in ns.start[i] as usize..ns.start[i + 1] as usize {
                     if ns.active[e] {
                         let (a, b) = (self.particles.id[i], self.particles.id[ns.partner[e] as usize]);
-                        let c = ns.contacts[e];
+                        let c = *history.next().expect("one history per touching slot");
                         old.push(if a < b { (a, b, c) } else { (b, a, c.reversed()) });
                     }
                 }
@@ -410,8 +419,8 @@ impl Simulation {
         let frozen = &p.frozen;
         let exclude = self.exclude_frozen_pairs;
         let list: NeighborList = neighbor::build(&self.domain, &grid, &p.position, &p.radius, self.skin, |i, j| exclude && frozen[i] && frozen[j], self.threads, Some(&sorted_cells));
-        let mut contacts = vec![ContactState::default(); list.partner.len()];
         let mut active = vec![false; list.partner.len()];
+        let mut carried: Vec<(u32, ContactState)> = Vec::with_capacity(old.len());
         if !old.is_empty() {
             // Each carried contact is found by scanning the short row of its lower new index: no hashing.
             let index = p.index_of_id();
@@ -420,11 +429,13 @@ impl Simulation {
                 let (lo, hi) = (ia.min(ib), ia.max(ib));
                 let row = list.start[lo] as usize..list.start[lo + 1] as usize;
                 if let Some(e) = row.into_iter().find(|&e| list.partner[e] as usize == hi) {
-                    contacts[e] = if ia < ib { c } else { c.reversed() };
+                    carried.push((e as u32, if ia < ib { c } else { c.reversed() }));
                     active[e] = true;
                 }
             }
         }
+        carried.sort_unstable_by_key(|&(e, _)| e);
+        let contacts: Vec<ContactState> = carried.into_iter().map(|(_, c)| c).collect();
         for (w, wall) in self.walls.iter_mut().enumerate() {
             wall.candidates.clear();
             wall.contacts.clear();
@@ -445,6 +456,7 @@ impl Simulation {
             image: list.image.iter().map(|im| im.0).collect(),
             contacts,
             active,
+            thread_bounds: Vec::new(),
             built_positions: self.particles.position.clone(),
             built_wall_points: self.walls.iter().map(|w| w.point).collect(),
             built_offset: self.domain.lees_edwards.map_or(0.0, |le| le.offset),
@@ -809,26 +821,48 @@ impl ModelVisitor for PairLoop<'_> {
         let domain = &sim.domain;
         let tangential = sim.tangential.as_ref();
         let dt = sim.time_step;
-        // Chunks of rows with about equal numbers of pairs; each writes its own force buffer.
-        let total = ns.partner.len();
-        let mut bounds = vec![0usize];
-        for t in 1..self.threads {
-            let target = (total * t / self.threads) as u32;
-            let i = ns.start.partition_point(|&s| s < target).min(n);
-            bounds.push(i.max(*bounds.last().unwrap()));
+        // Chunks of rows with about equal work; each writes its own force buffer. A touching pair costs about ten
+        // times a listed one that does not touch (whose distance is all we compute), and contacts crowd where the
+        // packing is dense (the bottom of a chute), so equal numbers of pairs would not balance the threads. The
+        // chunks are chosen once per neighbour list, from the contacts it starts with (a function of the state, so
+        // a restarted run splits the same way).
+        if ns.thread_bounds.len() != self.threads + 1 || ns.thread_bounds.last() != Some(&n) {
+            const TOUCHING_COST: usize = 10;
+            let row_cost = |i: usize| {
+                let r = ns.start[i] as usize..ns.start[i + 1] as usize;
+                r.len() + TOUCHING_COST * ns.active[r].iter().filter(|&&a| a).count()
+            };
+            let total: usize = (0..n).map(row_cost).sum();
+            let mut bounds = vec![0usize];
+            let (mut i, mut cost) = (0usize, 0usize);
+            for t in 1..self.threads {
+                let target = total * t / self.threads;
+                while i < n && cost < target {
+                    cost += row_cost(i);
+                    i += 1;
+                }
+                bounds.push(i);
+            }
+            bounds.push(n);
+            ns.thread_bounds = bounds;
         }
-        bounds.push(n);
-        let mut pieces: Vec<(usize, usize, &mut [ContactState], &mut [bool])> = Vec::new();
-        let mut rest: &mut [ContactState] = &mut ns.contacts;
+        let bounds = ns.thread_bounds.clone();
+        // The histories are stored densely, in slot order, for the touching slots only: each chunk reads its run of
+        // them from where the touching slots before it end, and writes the new run to its own buffer.
+        let mut outputs = std::mem::take(&mut sim.contact_scratch);
+        outputs.resize_with(bounds.len() - 1, Vec::new);
+        let old_contacts = std::mem::take(&mut ns.contacts);
+        let mut pieces: Vec<(usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>)> = Vec::new();
         let mut rest_active: &mut [bool] = &mut ns.active;
         let mut offset = 0usize;
-        for w in bounds.windows(2) {
+        let mut first_old = 0usize;
+        for (w, out) in bounds.windows(2).zip(outputs.iter_mut()) {
             let (lo, hi) = (ns.start[w[0]] as usize, ns.start[w[1]] as usize);
-            let (head, tail) = std::mem::take(&mut rest).split_at_mut(hi - offset);
             let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
             debug_assert_eq!(lo, offset);
-            pieces.push((w[0], w[1], head, head_a));
-            rest = tail;
+            let touching = head_a.iter().filter(|&&a| a).count();
+            pieces.push((w[0], w[1], head_a, &old_contacts[first_old..first_old + touching], out));
+            first_old += touching;
             rest_active = tail_a;
             offset = hi;
         }
@@ -840,7 +874,7 @@ impl ModelVisitor for PairLoop<'_> {
             let (sh, dv) = domain.image_shift(super::domain::Image(c));
             (sh, dv, super::domain::Image(c).k()[1])
         }).collect();
-        let work = |(i0, i1, contacts, active): (usize, usize, &mut [ContactState], &mut [bool]),
+        let work = |(i0, i1, active, old, out): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>),
                     buf: &mut (Vec<Vec3>, Vec<Vec3>)|
          -> (ContactStats, Vec<[f64; 9]>) {
             let (force, torque) = (&mut buf.0, &mut buf.1);
@@ -849,6 +883,11 @@ impl ModelVisitor for PairLoop<'_> {
             let mut st = ContactStats::default();
             let mut virial: Vec<[f64; 9]> = if full { vec![[0.0; 9]; n] } else { Vec::new() };
             let base = start[i0] as usize;
+            // Pushed to through a local handle: the chunks' Vec headers share a cache line, and a length written
+            // there on every push would bounce that line between the threads.
+            let mut kept = std::mem::take(out);
+            kept.clear();
+            let mut old = old.iter();
             for i in i0..i1 {
                 let (xi, ri) = (p.position[i], p.radius[i]);
                 for e in start[i] as usize..start[i + 1] as usize {
@@ -862,17 +901,16 @@ impl ModelVisitor for PairLoop<'_> {
                         if p.frozen[i] { mj } else if p.frozen[j] { mi } else { mi * mj / (mi + mj) }
                     };
                     let a = &mut active[e - base];
+                    let previous = if *a { old.next() } else { None };
                     if r2 >= rsum * rsum {
-                        if *a {
-                            let c = &mut contacts[e - base];
+                        if let Some(c) = previous {
                             let rate = -dot(add(sub(p.velocity[j], p.velocity[i]), dv_shift), d) / r2.sqrt();
                             st.normal_work += closing_work(model, c, m_eff(), rate);
-                            *c = ContactState::default();
                             *a = false;
                         }
                         continue;
                     }
-                    let c = &mut contacts[e - base];
+                    let mut c = previous.copied().unwrap_or_default();
                     let m_eff = m_eff();
                     let r = r2.sqrt();
                     let nrm = scale(d, 1.0 / r);
@@ -886,7 +924,8 @@ impl ModelVisitor for PairLoop<'_> {
                         omega_j: p.angular_velocity[j],
                         effective_mass: m_eff,
                     };
-                    let cf = contact_force(model, tangential, &kin, c, a, dt, full);
+                    let cf = contact_force(model, tangential, &kin, &mut c, a, dt, full);
+                    kept.push(c);
                     add_assign(&mut force[j], cf.on_j);
                     sub_assign(&mut force[i], cf.on_j);
                     add_assign(&mut torque[i], cf.torque_i);
@@ -908,6 +947,7 @@ impl ModelVisitor for PairLoop<'_> {
                     }
                 }
             }
+            *out = kept;
             (st, virial)
         };
         let mut scratch = std::mem::take(&mut sim.scratch);
@@ -917,6 +957,19 @@ impl ModelVisitor for PairLoop<'_> {
             pieces.into_par_iter().zip(scratch.par_iter_mut()).map(|(piece, buf)| work(piece, buf)).collect()
         };
         sim.scratch = scratch;
+        let mut old_contacts = old_contacts;
+        let ns = &mut sim.neighbors;
+        if outputs.len() == 1 {
+            // One chunk: its buffer becomes the store, the old store the next buffer.
+            ns.contacts = std::mem::replace(&mut outputs[0], old_contacts);
+        } else {
+            old_contacts.clear();
+            for out in &outputs {
+                old_contacts.extend_from_slice(out);
+            }
+            ns.contacts = old_contacts;
+        }
+        sim.contact_scratch = outputs;
         let mut stats = ContactStats::default();
         let mut virial: Vec<[f64; 9]> = Vec::new();
         for (st, v) in parts {
