@@ -804,6 +804,95 @@ impl Simulation {
 }
 
 /// The particle-pair force loop, monomorphised per model: one dispatch per evaluation.
+/// What the force of a touching pair needs besides the pair.
+struct PairContext<'a, M> {
+    model: &'a M,
+    tangential: Option<&'a Tangential>,
+    p: &'a Particles,
+    dt: f64,
+    full: bool,
+}
+
+/// A touching pair: slots i < j (j seen at an image displaced by the branch d), r2 = |d|^2, rsum = r_i + r_j.
+struct TouchingPair {
+    i: usize,
+    j: usize,
+    d: Vec3,
+    r2: f64,
+    rsum: f64,
+    dv_shift: Vec3,
+    ky: i32,
+}
+
+/// Force of a touching pair, accumulated into the chunk's buffers; its history is appended to `kept`. Kept out of
+/// line: inlined, it would crowd the distance loop over all listed pairs (most of which do not touch) into
+/// spilling its registers.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn touching_pair<M: NormalModel>(
+    ctx: &PairContext<M>,
+    pair: &TouchingPair,
+    previous: Option<&ContactState>,
+    a: &mut bool,
+    kept: &mut Vec<ContactState>,
+    force: &mut [Vec3],
+    torque: &mut [Vec3],
+    st: &mut ContactStats,
+    virial: &mut [[f64; 9]],
+) {
+    let p = ctx.p;
+    let TouchingPair { i, j, d, r2, rsum, dv_shift, ky } = *pair;
+    let ri = p.radius[i];
+    let mut c = previous.copied().unwrap_or_default();
+    let m_eff = effective_mass(p, i, j);
+    let r = r2.sqrt();
+    let nrm = scale(d, 1.0 / r);
+    let kin = Kinematics {
+        n: nrm,
+        overlap: rsum - r,
+        dv: add(sub(p.velocity[j], p.velocity[i]), dv_shift),
+        arm_i: ri,
+        arm_j: p.radius[j],
+        omega_i: p.angular_velocity[i],
+        omega_j: p.angular_velocity[j],
+        effective_mass: m_eff,
+    };
+    let cf = contact_force(ctx.model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full);
+    kept.push(c);
+    add_assign(&mut force[j], cf.on_j);
+    sub_assign(&mut force[i], cf.on_j);
+    add_assign(&mut torque[i], cf.torque_i);
+    add_assign(&mut torque[j], cf.torque_j);
+    if ctx.full {
+        st.add_contact(d, cf.on_j, &cf, kin.overlap / (2.0 * ri.max(p.radius[j])), true);
+        for a in 0..3 {
+            for b in 0..3 {
+                let half = 0.5 * d[a] * cf.on_j[b];
+                virial[i][3 * a + b] += half;
+                virial[j][3 * a + b] += half;
+            }
+        }
+    } else {
+        st.normal_work += cf.normal_work;
+    }
+    if ky != 0 {
+        st.shear_force -= ky as f64 * cf.on_j[0];
+    }
+}
+
+/// Effective mass of a pair, kg; a frozen body counts as infinitely heavy.
+#[inline(always)]
+fn effective_mass(p: &Particles, i: usize, j: usize) -> f64 {
+    let (mi, mj) = (p.mass[i], p.mass[j]);
+    if p.frozen[i] {
+        mj
+    } else if p.frozen[j] {
+        mi
+    } else {
+        mi * mj / (mi + mj)
+    }
+}
+
 struct PairLoop<'a> {
     sim: &'a mut Simulation,
     threads: usize,
@@ -874,6 +963,7 @@ impl ModelVisitor for PairLoop<'_> {
             let (sh, dv) = domain.image_shift(super::domain::Image(c));
             (sh, dv, super::domain::Image(c).k()[1])
         }).collect();
+        let ctx = PairContext { model, tangential, p, dt, full };
         let work = |(i0, i1, active, old, out): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>),
                     buf: &mut (Vec<Vec3>, Vec<Vec3>)|
          -> (ContactStats, Vec<[f64; 9]>) {
@@ -896,55 +986,18 @@ impl ModelVisitor for PairLoop<'_> {
                     let d = sub(add(p.position[j], shift), xi);
                     let rsum = ri + p.radius[j];
                     let r2 = norm2(d);
-                    let m_eff = || {
-                        let (mi, mj) = (p.mass[i], p.mass[j]);
-                        if p.frozen[i] { mj } else if p.frozen[j] { mi } else { mi * mj / (mi + mj) }
-                    };
                     let a = &mut active[e - base];
                     let previous = if *a { old.next() } else { None };
                     if r2 >= rsum * rsum {
                         if let Some(c) = previous {
                             let rate = -dot(add(sub(p.velocity[j], p.velocity[i]), dv_shift), d) / r2.sqrt();
-                            st.normal_work += closing_work(model, c, m_eff(), rate);
+                            st.normal_work += closing_work(model, c, effective_mass(p, i, j), rate);
                             *a = false;
                         }
                         continue;
                     }
-                    let mut c = previous.copied().unwrap_or_default();
-                    let m_eff = m_eff();
-                    let r = r2.sqrt();
-                    let nrm = scale(d, 1.0 / r);
-                    let kin = Kinematics {
-                        n: nrm,
-                        overlap: rsum - r,
-                        dv: add(sub(p.velocity[j], p.velocity[i]), dv_shift),
-                        arm_i: ri,
-                        arm_j: p.radius[j],
-                        omega_i: p.angular_velocity[i],
-                        omega_j: p.angular_velocity[j],
-                        effective_mass: m_eff,
-                    };
-                    let cf = contact_force(model, tangential, &kin, &mut c, a, dt, full);
-                    kept.push(c);
-                    add_assign(&mut force[j], cf.on_j);
-                    sub_assign(&mut force[i], cf.on_j);
-                    add_assign(&mut torque[i], cf.torque_i);
-                    add_assign(&mut torque[j], cf.torque_j);
-                    if full {
-                        st.add_contact(d, cf.on_j, &cf, kin.overlap / (2.0 * ri.max(p.radius[j])), true);
-                        for a in 0..3 {
-                            for b in 0..3 {
-                                let half = 0.5 * d[a] * cf.on_j[b];
-                                virial[i][3 * a + b] += half;
-                                virial[j][3 * a + b] += half;
-                            }
-                        }
-                    } else {
-                        st.normal_work += cf.normal_work;
-                    }
-                    if ky != 0 {
-                        st.shear_force -= ky as f64 * cf.on_j[0];
-                    }
+                    let pair = TouchingPair { i, j, d, r2, rsum, dv_shift, ky };
+                    touching_pair(&ctx, &pair, previous, a, &mut kept, force, torque, &mut st, &mut virial);
                 }
             }
             *out = kept;
