@@ -88,8 +88,12 @@ pub struct ContactForce {
     pub normal_work: f64,
 }
 
-/// The force of one contact. Stored energies are computed only when `energies` (observed steps).
+/// The force of one contact. Stored energies are computed only when `energies` (observed steps). `advance`: this
+/// evaluation ends a time step of `dt`, so the tangential spring stretches by the tangential velocity times dt; a
+/// re-evaluation of the same state (the first one of a run, or after a change of settings) leaves the spring as it
+/// is, as LAMMPS' setup does, so that it is not stretched by a step that was never taken.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn contact_force<M: NormalModel>(
     model: &M,
     tangential: Option<&Tangential>,
@@ -98,6 +102,7 @@ pub fn contact_force<M: NormalModel>(
     active: &mut bool,
     dt: f64,
     energies: bool,
+    advance: bool,
 ) -> ContactForce {
     let n = k.n;
     let rate = -dot(k.dv, n);
@@ -139,7 +144,9 @@ pub fn contact_force<M: NormalModel>(
             };
             s = scale(s, factor);
         }
-        s = add(s, scale(vt, dt));
+        if advance {
+            s = add(s, scale(vt, dt));
+        }
         let damping = t.damping + t.damping_per_mass * k.effective_mass;
         let mut ft = scale(add(scale(s, t.stiffness), scale(vt, damping)), -1.0);
         let ft_len2 = norm2(ft);
@@ -149,7 +156,9 @@ pub fn contact_force<M: NormalModel>(
             ft = scale(ft, limit / ft_len2.sqrt());
             s = scale(add(ft, scale(vt, damping)), -1.0 / t.stiffness);
         }
-        c.shear = s;
+        if advance {
+            c.shear = s;
+        }
         if energies {
             tangential_energy = 0.5 * t.stiffness * norm2(s);
         }

@@ -490,12 +490,13 @@ impl Simulation {
     /// Evaluates all forces and torques at the current positions; velocity-dependent laws see `predicted`
     /// velocities when given (translational, angular), else the particles' own.
     fn compute_forces(&mut self) -> std::result::Result<(), RunError> {
-        self.compute_forces_checked(true, true)
+        self.compute_forces_checked(true, true, false)
     }
 
     /// `full`: also gather what observations need (virial, stored energy, counts); the ledger's per-step sums are
     /// always kept.
-    fn compute_forces_checked(&mut self, check_rebuild: bool, full: bool) -> std::result::Result<(), RunError> {
+    /// `advance`: the evaluation ends a time step (contact springs stretch), rather than re-evaluating a state.
+    fn compute_forces_checked(&mut self, check_rebuild: bool, full: bool, advance: bool) -> std::result::Result<(), RunError> {
         if check_rebuild && self.needs_rebuild() {
             self.rebuild()?;
         }
@@ -506,9 +507,9 @@ impl Simulation {
         }
         let previous_le = self.stats.shear_force;
         let model = self.model.clone();
-        let mut stats = model.visit(PairLoop { sim: self, threads, full });
+        let mut stats = model.visit(PairLoop { sim: self, threads, full, advance });
         let wall_model = self.wall_model.clone().unwrap_or_else(|| self.model.clone());
-        wall_model.visit(WallLoop { sim: self, stats: &mut stats, full });
+        wall_model.visit(WallLoop { sim: self, stats: &mut stats, full, advance });
         stats.previous_shear_force = previous_le;
         // Reduce the thread buffers into the first and swap it in as the contact force (no copy).
         let mut scratch = std::mem::take(&mut self.scratch);
@@ -665,7 +666,7 @@ impl Simulation {
                         add_assign(&mut p.angular_velocity[k], scale(old[k].1, half * p.inv_inertia[k]));
                     }
                 }
-                self.compute_forces_checked(false, full)?;
+                self.compute_forces_checked(false, full, true)?;
                 let p = &mut self.particles;
                 for k in 0..n {
                     if !p.frozen[k] {
@@ -675,7 +676,7 @@ impl Simulation {
                 }
                 self.predicted_from = old;
             } else {
-                self.compute_forces_checked(false, full)?;
+                self.compute_forces_checked(false, full, true)?;
             }
             let (w_c2, w_g2, w_b2) = if full {
                 let (c, g, b, _) = self.kick(0.5, false)?;
@@ -811,6 +812,7 @@ struct PairContext<'a, M> {
     p: &'a Particles,
     dt: f64,
     full: bool,
+    advance: bool,
 }
 
 /// A touching pair: slots i < j (j seen at an image displaced by the branch d), r2 = |d|^2, rsum = r_i + r_j.
@@ -857,7 +859,7 @@ fn touching_pair<M: NormalModel>(
         omega_j: p.angular_velocity[j],
         effective_mass: m_eff,
     };
-    let cf = contact_force(ctx.model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full);
+    let cf = contact_force(ctx.model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full, ctx.advance);
     kept.push(c);
     add_assign(&mut force[j], cf.on_j);
     sub_assign(&mut force[i], cf.on_j);
@@ -897,6 +899,7 @@ struct PairLoop<'a> {
     sim: &'a mut Simulation,
     threads: usize,
     full: bool,
+    advance: bool,
 }
 
 impl ModelVisitor for PairLoop<'_> {
@@ -963,7 +966,7 @@ impl ModelVisitor for PairLoop<'_> {
             let (sh, dv) = domain.image_shift(super::domain::Image(c));
             (sh, dv, super::domain::Image(c).k()[1])
         }).collect();
-        let ctx = PairContext { model, tangential, p, dt, full };
+        let ctx = PairContext { model, tangential, p, dt, full, advance: self.advance };
         let work = |(i0, i1, active, old, out): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>),
                     buf: &mut (Vec<Vec3>, Vec<Vec3>)|
          -> (ContactStats, Vec<[f64; 9]>) {
@@ -1049,6 +1052,7 @@ struct WallLoop<'a> {
     sim: &'a mut Simulation,
     stats: &'a mut ContactStats,
     full: bool,
+    advance: bool,
 }
 
 impl ModelVisitor for WallLoop<'_> {
@@ -1088,7 +1092,7 @@ impl ModelVisitor for WallLoop<'_> {
                     omega_j: [0.0; 3],
                     effective_mass: p.mass[k],
                 };
-                let cf = contact_force(model, tangential, &kin, slot, a, dt, self.full);
+                let cf = contact_force(model, tangential, &kin, slot, a, dt, self.full, self.advance);
                 sub_assign(&mut buf.0[k], cf.on_j);
                 add_assign(&mut buf.1[k], cf.torque_i);
                 add_assign(&mut total, cf.on_j);

@@ -2,6 +2,7 @@
 
 use super::*;
 use super::generate;
+use super::vec3::{dot, norm2, scale, sub};
 use crate::contact::*;
 use crate::impact::{impact, Method};
 use crate::material::Material;
@@ -382,4 +383,36 @@ fn moving_wall_work_equals_kinetic_energy_of_an_elastic_rebound() {
     assert!((sim.particles.velocity[0][2] - 2.0 * u).abs() < 1e-4 * u, "{}", sim.particles.velocity[0][2]);
     assert!((o.boundary_work - expected).abs() < 1e-4 * expected, "{} vs {expected}", o.boundary_work);
     assert!(o.dissipated.abs() < 1e-4 * expected);
+}
+
+#[test]
+fn tangential_spring_starts_unstretched_and_stretches_by_one_step_per_step() {
+    // Two pressed spheres sliding past each other: the spring of a contact present at t = 0 is zero there (the
+    // first evaluation re-evaluates a state, it is not the end of a step), then grows by v_t dt per step.
+    let r = 1e-3;
+    let domain = Domain::new(3, [0.0; 3], [0.01; 3], [true; 3]).unwrap();
+    let model = AnyNormalModel::Hertz(Hertz { stiffness: 1e9 });
+    let mut sim = Simulation::new(domain, model, 1e-8).unwrap();
+    let vt = 0.01;
+    let x = [[0.005, 0.005, 0.005], [0.005 + 1.998 * r, 0.005, 0.005]];
+    sim.add_particles(&x, &[r, r], glass(), Some(&[[0.0, -0.5 * vt, 0.0], [0.0, 0.5 * vt, 0.0]]), None, true).unwrap();
+    let kt = 1e5;
+    sim.set_tangential(Some(Tangential { stiffness: kt, friction: 10.0, damping: 0.0, damping_per_mass: 0.0 })).unwrap();
+    sim.set_skin(1e-4).unwrap();
+    sim.observe().unwrap();
+    // Tangential part of the contact force on the upper body (the normal turns a little as the bodies slide).
+    let lateral = |sim: &Simulation| {
+        let (a, b) = if sim.particles.id[0] == 1 { (1, 0) } else { (0, 1) };
+        let d = sub(sim.particles.position[b], sim.particles.position[a]);
+        let n = scale(d, 1.0 / norm2(d).sqrt());
+        let f = sim.particles.contact_force[b];
+        sub(f, scale(n, dot(f, n)))[1]
+    };
+    assert_eq!(lateral(&sim), 0.0, "no tangential force before any step");
+    sim.run(1, 0, |_| true).unwrap();
+    // After one step the spring holds (about) v_t dt: the force on the upper body opposes its motion.
+    let expected = -kt * vt * sim.time_step;
+    assert!((lateral(&sim) / expected - 1.0).abs() < 1e-3, "after 1 step: {} vs {}", lateral(&sim), expected);
+    sim.run(9, 0, |_| true).unwrap();
+    assert!((lateral(&sim) / (10.0 * expected) - 1.0).abs() < 1e-2, "after 10 steps: {} vs {}", lateral(&sim), 10.0 * expected);
 }
