@@ -78,6 +78,9 @@ pub struct NeighborState {
     /// First row of each force-loop chunk, and n (chosen at the first evaluation with a given thread count).
     #[serde(default)]
     pub thread_bounds: Vec<usize>,
+    /// How far past its last row the partners of each chunk reach (its spill length).
+    #[serde(default)]
+    pub thread_spill: Vec<usize>,
     pub built_positions: Vec<Vec3>,
     pub built_wall_points: Vec<Vec3>,
     pub built_offset: f64,
@@ -118,8 +121,12 @@ pub struct Simulation {
     /// second-order accurate in the time step; off reproduces LAMMPS step for step.
     pub predict_velocities: bool,
     forces_valid: bool,
+    /// The next contact force and torque, accumulated here and swapped in (each chunk of rows owns its part).
     #[serde(skip)]
-    scratch: Vec<(Vec<Vec3>, Vec<Vec3>)>,
+    accumulated: (Vec<Vec3>, Vec<Vec3>),
+    /// Per chunk of rows, force and torque on partners beyond its own rows (added after the parallel loop).
+    #[serde(skip)]
+    spill: Vec<(Vec<Vec3>, Vec<Vec3>)>,
     #[serde(skip)]
     predicted_from: Vec<(Vec3, Vec3)>,
     /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
@@ -157,7 +164,8 @@ impl Simulation {
             threads: 1,
             predict_velocities: true,
             forces_valid: false,
-            scratch: Vec::new(),
+            accumulated: (Vec::new(), Vec::new()),
+            spill: Vec::new(),
             predicted_from: Vec::new(),
             contact_scratch: Vec::new(),
             particle_virial: Vec::new(),
@@ -457,6 +465,7 @@ impl Simulation {
             contacts,
             active,
             thread_bounds: Vec::new(),
+            thread_spill: Vec::new(),
             built_positions: self.particles.position.clone(),
             built_wall_points: self.walls.iter().map(|w| w.point).collect(),
             built_offset: self.domain.lees_edwards.map_or(0.0, |le| le.offset),
@@ -502,8 +511,8 @@ impl Simulation {
         }
         let n = self.particles.len();
         let threads = self.threads.max(1).min(n.max(1));
-        if self.scratch.len() != threads || self.scratch.first().is_some_and(|s| s.0.len() != n) {
-            self.scratch = (0..threads).map(|_| (vec![[0.0; 3]; n], vec![[0.0; 3]; n])).collect();
+        if self.accumulated.0.len() != n {
+            self.accumulated = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
         }
         let previous_le = self.stats.shear_force;
         let model = self.model.clone();
@@ -511,26 +520,9 @@ impl Simulation {
         let wall_model = self.wall_model.clone().unwrap_or_else(|| self.model.clone());
         wall_model.visit(WallLoop { sim: self, stats: &mut stats, full, advance });
         stats.previous_shear_force = previous_le;
-        // Reduce the thread buffers into the first and swap it in as the contact force (no copy).
-        let mut scratch = std::mem::take(&mut self.scratch);
-        if let Some((first, rest)) = scratch.split_first_mut() {
-            if !rest.is_empty() {
-                const CHUNK: usize = 4096;
-                let rest = &*rest;
-                first.0.par_chunks_mut(CHUNK).zip(first.1.par_chunks_mut(CHUNK)).enumerate().for_each(|(ci, (f, t))| {
-                    let base = ci * CHUNK;
-                    for s in rest {
-                        for o in 0..f.len() {
-                            add_assign(&mut f[o], s.0[base + o]);
-                            add_assign(&mut t[o], s.1[base + o]);
-                        }
-                    }
-                });
-            }
-            std::mem::swap(&mut self.particles.contact_force, &mut first.0);
-            std::mem::swap(&mut self.particles.contact_torque, &mut first.1);
-        }
-        self.scratch = scratch;
+        // Swap the accumulated forces in as the contact force (no copy).
+        std::mem::swap(&mut self.particles.contact_force, &mut self.accumulated.0);
+        std::mem::swap(&mut self.particles.contact_torque, &mut self.accumulated.1);
         self.stats = stats;
         self.forces_valid = true;
         Ok(())
@@ -805,6 +797,30 @@ impl Simulation {
 }
 
 /// The particle-pair force loop, monomorphised per model: one dispatch per evaluation.
+/// Where a chunk of rows adds forces and torques: its own rows' part of the accumulated arrays, and a spill for the
+/// partners beyond them (slots first..end own, end.. spill). Each thread writes only its own memory.
+struct Accumulator<'a> {
+    first: usize,
+    end: usize,
+    force: &'a mut [Vec3],
+    torque: &'a mut [Vec3],
+    spill_force: &'a mut [Vec3],
+    spill_torque: &'a mut [Vec3],
+}
+
+impl Accumulator<'_> {
+    #[inline(always)]
+    fn add(&mut self, k: usize, f: Vec3, t: Vec3) {
+        if k < self.end {
+            add_assign(&mut self.force[k - self.first], f);
+            add_assign(&mut self.torque[k - self.first], t);
+        } else {
+            add_assign(&mut self.spill_force[k - self.end], f);
+            add_assign(&mut self.spill_torque[k - self.end], t);
+        }
+    }
+}
+
 /// What the force of a touching pair needs besides the pair.
 struct PairContext<'a, M> {
     model: &'a M,
@@ -837,8 +853,7 @@ fn touching_pair<M: NormalModel>(
     previous: Option<&ContactState>,
     a: &mut bool,
     kept: &mut Vec<ContactState>,
-    force: &mut [Vec3],
-    torque: &mut [Vec3],
+    sum: &mut Accumulator,
     st: &mut ContactStats,
     virial: &mut [[f64; 9]],
 ) {
@@ -861,10 +876,8 @@ fn touching_pair<M: NormalModel>(
     };
     let cf = contact_force(ctx.model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full, ctx.advance);
     kept.push(c);
-    add_assign(&mut force[j], cf.on_j);
-    sub_assign(&mut force[i], cf.on_j);
-    add_assign(&mut torque[i], cf.torque_i);
-    add_assign(&mut torque[j], cf.torque_j);
+    sum.add(i, scale(cf.on_j, -1.0), cf.torque_i);
+    sum.add(j, cf.on_j, cf.torque_j);
     if ctx.full {
         st.add_contact(d, cf.on_j, &cf, kin.overlap / (2.0 * ri.max(p.radius[j])), true);
         for a in 0..3 {
@@ -918,7 +931,7 @@ impl ModelVisitor for PairLoop<'_> {
         // packing is dense (the bottom of a chute), so equal numbers of pairs would not balance the threads. The
         // chunks are chosen once per neighbour list, from the contacts it starts with (a function of the state, so
         // a restarted run splits the same way).
-        if ns.thread_bounds.len() != self.threads + 1 || ns.thread_bounds.last() != Some(&n) {
+        if ns.thread_bounds.len() != self.threads + 1 || ns.thread_bounds.last() != Some(&n) || ns.thread_spill.len() != self.threads {
             const TOUCHING_COST: usize = 10;
             let row_cost = |i: usize| {
                 let r = ns.start[i] as usize..ns.start[i + 1] as usize;
@@ -936,15 +949,43 @@ impl ModelVisitor for PairLoop<'_> {
                 bounds.push(i);
             }
             bounds.push(n);
+            // The partners of a chunk's rows reach past its last row by about one layer of cells.
+            ns.thread_spill = bounds
+                .windows(2)
+                .map(|w| {
+                    let slots = ns.start[w[0]] as usize..ns.start[w[1]] as usize;
+                    let last = ns.partner[slots].iter().map(|&j| j as usize + 1).max().unwrap_or(0);
+                    last.saturating_sub(w[1])
+                })
+                .collect();
             ns.thread_bounds = bounds;
         }
         let bounds = ns.thread_bounds.clone();
+        // Each chunk adds into its own rows of the accumulated force and into its spill for partners beyond them.
+        let mut spill = std::mem::take(&mut sim.spill);
+        spill.resize_with(bounds.len() - 1, Default::default);
+        let mut sums: Vec<Accumulator> = Vec::new();
+        {
+            let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
+            for ((w, s), &reach) in bounds.windows(2).zip(spill.iter_mut()).zip(&ns.thread_spill) {
+                let (force, tf) = std::mem::take(&mut rest_f).split_at_mut(w[1] - w[0]);
+                let (torque, tt) = std::mem::take(&mut rest_t).split_at_mut(w[1] - w[0]);
+                rest_f = tf;
+                rest_t = tt;
+                s.0.clear();
+                s.0.resize(reach, [0.0; 3]);
+                s.1.clear();
+                s.1.resize(reach, [0.0; 3]);
+                sums.push(Accumulator { first: w[0], end: w[1], force, torque, spill_force: &mut s.0, spill_torque: &mut s.1 });
+            }
+        }
         // The histories are stored densely, in slot order, for the touching slots only: each chunk reads its run of
         // them from where the touching slots before it end, and writes the new run to its own buffer.
         let mut outputs = std::mem::take(&mut sim.contact_scratch);
         outputs.resize_with(bounds.len() - 1, Vec::new);
         let old_contacts = std::mem::take(&mut ns.contacts);
-        let mut pieces: Vec<(usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>)> = Vec::new();
+        let mut pieces: Vec<(usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)> = Vec::new();
+        let mut sums = sums.into_iter();
         let mut rest_active: &mut [bool] = &mut ns.active;
         let mut offset = 0usize;
         let mut first_old = 0usize;
@@ -953,7 +994,7 @@ impl ModelVisitor for PairLoop<'_> {
             let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
             debug_assert_eq!(lo, offset);
             let touching = head_a.iter().filter(|&&a| a).count();
-            pieces.push((w[0], w[1], head_a, &old_contacts[first_old..first_old + touching], out));
+            pieces.push((w[0], w[1], head_a, &old_contacts[first_old..first_old + touching], out, sums.next().expect("one per chunk")));
             first_old += touching;
             rest_active = tail_a;
             offset = hi;
@@ -967,12 +1008,10 @@ impl ModelVisitor for PairLoop<'_> {
             (sh, dv, super::domain::Image(c).k()[1])
         }).collect();
         let ctx = PairContext { model, tangential, p, dt, full, advance: self.advance };
-        let work = |(i0, i1, active, old, out): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>),
-                    buf: &mut (Vec<Vec3>, Vec<Vec3>)|
+        let work = |(i0, i1, active, old, out, mut sum): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)|
          -> (ContactStats, Vec<[f64; 9]>) {
-            let (force, torque) = (&mut buf.0, &mut buf.1);
-            force.iter_mut().for_each(|f| *f = [0.0; 3]);
-            torque.iter_mut().for_each(|t| *t = [0.0; 3]);
+            sum.force.iter_mut().for_each(|f| *f = [0.0; 3]);
+            sum.torque.iter_mut().for_each(|t| *t = [0.0; 3]);
             let mut st = ContactStats::default();
             let mut virial: Vec<[f64; 9]> = if full { vec![[0.0; 9]; n] } else { Vec::new() };
             let base = start[i0] as usize;
@@ -1000,19 +1039,25 @@ impl ModelVisitor for PairLoop<'_> {
                         continue;
                     }
                     let pair = TouchingPair { i, j, d, r2, rsum, dv_shift, ky };
-                    touching_pair(&ctx, &pair, previous, a, &mut kept, force, torque, &mut st, &mut virial);
+                    touching_pair(&ctx, &pair, previous, a, &mut kept, &mut sum, &mut st, &mut virial);
                 }
             }
             *out = kept;
             (st, virial)
         };
-        let mut scratch = std::mem::take(&mut sim.scratch);
         let parts: Vec<(ContactStats, Vec<[f64; 9]>)> = if pieces.len() == 1 {
-            vec![work(pieces.pop().unwrap(), &mut scratch[0])]
+            vec![work(pieces.pop().unwrap())]
         } else {
-            pieces.into_par_iter().zip(scratch.par_iter_mut()).map(|(piece, buf)| work(piece, buf)).collect()
+            pieces.into_par_iter().map(work).collect()
         };
-        sim.scratch = scratch;
+        // Each chunk's spill onto the rows after it, in chunk order.
+        for (w, s) in bounds.windows(2).zip(&spill) {
+            for (k, (f, t)) in s.0.iter().zip(&s.1).enumerate() {
+                add_assign(&mut sim.accumulated.0[w[1] + k], *f);
+                add_assign(&mut sim.accumulated.1[w[1] + k], *t);
+            }
+        }
+        sim.spill = spill;
         let mut old_contacts = old_contacts;
         let ns = &mut sim.neighbors;
         if outputs.len() == 1 {
@@ -1063,7 +1108,7 @@ impl ModelVisitor for WallLoop<'_> {
         let p = &sim.particles;
         let tangential = sim.tangential.as_ref();
         let dt = sim.time_step;
-        let buf = &mut sim.scratch[0];
+        let buf = &mut sim.accumulated;
         let virial = &mut sim.particle_virial;
         for wall in sim.walls.iter_mut() {
             let mut total = [0.0; 3];
