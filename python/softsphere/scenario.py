@@ -1153,6 +1153,7 @@ def run_scenario(scenario: Scenario, *, steps: int | None = None, time: float | 
             writer.at_step(s.step_count)
             spent += _time.perf_counter() - t
 
+        phases0 = dict(sim._engine.timings)
         t0 = _time.perf_counter()
         try:
             sim.run(steps=steps, progress=progress, callback=callback if intervals else None, every=chunk)
@@ -1164,6 +1165,9 @@ def run_scenario(scenario: Scenario, *, steps: int | None = None, time: float | 
         writer.close()
     done = sim.step_count - start_step
     result = _result(sim, done, wall)
+    # Where the stepping time went (engine phases, s; LAMMPS' timing breakdown): pairs, walls, integrate,
+    # neighbors, other (the last includes output callbacks, which wall_seconds excludes).
+    result["timings"] = {k: v - phases0.get(k, 0.0) for k, v in sim._engine.timings}
     result.update({"start_step": start_step, "interrupted": interrupted,
                    "output_directory": os.path.abspath(writer.dir),
                    "energy": {k: final[k] for k in _ENERGY_COLUMNS}})

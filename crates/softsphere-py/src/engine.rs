@@ -173,6 +173,13 @@ impl PyEngine {
     fn rebuilds(&self) -> u64 {
         self.sim.rebuilds
     }
+    /// Wall-clock seconds spent in each phase of run() since this engine was made: pairs, walls, integrate,
+    /// neighbors, other.
+    #[getter]
+    fn timings(&self) -> Vec<(&'static str, f64)> {
+        let t = self.sim.timings;
+        vec![("pairs", t.pairs), ("walls", t.walls), ("integrate", t.integrate), ("neighbors", t.neighbors), ("other", t.other)]
+    }
     #[getter]
     fn dimension(&self) -> usize {
         self.sim.dimension()

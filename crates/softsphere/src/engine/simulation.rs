@@ -1,5 +1,7 @@
 //! The simulation: particles, domain, walls, the contact laws and the velocity-Verlet loop.
 
+use std::time::Instant;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -87,6 +89,22 @@ pub struct NeighborState {
     pub valid: bool,
 }
 
+/// Wall-clock seconds spent in each phase of `run` since the simulation was made (not saved in checkpoints), as
+/// LAMMPS' timing breakdown: where a run's time goes.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Pair force loop (distance scan and contact forces).
+    pub pairs: f64,
+    /// Particle-wall contacts.
+    pub walls: f64,
+    /// Kicks and drifts (velocity Verlet updates), with the work and displacement sums.
+    pub integrate: f64,
+    /// Neighbour-list rebuilds (wrap, re-sort, list build, history transfer).
+    pub neighbors: f64,
+    /// Everything else in `run`: velocity prediction, ledger, observations, progress callbacks.
+    pub other: f64,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Simulation {
     pub domain: Domain,
@@ -121,6 +139,8 @@ pub struct Simulation {
     /// second-order accurate in the time step; off reproduces LAMMPS step for step.
     pub predict_velocities: bool,
     forces_valid: bool,
+    #[serde(skip)]
+    pub timings: PhaseTimes,
     /// The next contact force and torque, accumulated here and swapped in (each chunk of rows owns its part).
     #[serde(skip)]
     accumulated: (Vec<Vec3>, Vec<Vec3>),
@@ -164,6 +184,7 @@ impl Simulation {
             threads: 1,
             predict_velocities: true,
             forces_valid: false,
+            timings: PhaseTimes::default(),
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
             predicted_from: Vec::new(),
@@ -372,6 +393,13 @@ impl Simulation {
 
     /// Rebuilds the neighbour list (re-sorting particles by cell) and carries every active contact's history over.
     fn rebuild(&mut self) -> Result<()> {
+        let clock = Instant::now();
+        let result = self.rebuild_list();
+        self.timings.neighbors += clock.elapsed().as_secs_f64();
+        result
+    }
+
+    fn rebuild_list(&mut self) -> Result<()> {
         let n = self.particles.len();
         // Active histories by particle ids (oriented from the lower id), taken before indices change.
         let mut old: Vec<(u32, u32, ContactState)> = Vec::new();
@@ -516,9 +544,13 @@ impl Simulation {
         }
         let previous_le = self.stats.shear_force;
         let model = self.model.clone();
+        let clock = Instant::now();
         let mut stats = model.visit(PairLoop { sim: self, threads, full, advance });
+        let pairs_done = clock.elapsed().as_secs_f64();
         let wall_model = self.wall_model.clone().unwrap_or_else(|| self.model.clone());
         wall_model.visit(WallLoop { sim: self, stats: &mut stats, full, advance });
+        self.timings.pairs += pairs_done;
+        self.timings.walls += clock.elapsed().as_secs_f64() - pairs_done;
         stats.previous_shear_force = previous_le;
         // Swap the accumulated forces in as the contact force (no copy).
         std::mem::swap(&mut self.particles.contact_force, &mut self.accumulated.0);
@@ -533,6 +565,13 @@ impl Simulation {
     /// the velocities before and after (for driven particles, times their fixed velocity). Returns the contact,
     /// gravity and boundary work and the largest squared displacement since the neighbour build.
     fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64, f64), RunError> {
+        let clock = Instant::now();
+        let result = self.kick_particles(fraction, drift);
+        self.timings.integrate += clock.elapsed().as_secs_f64();
+        result
+    }
+
+    fn kick_particles(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64, f64), RunError> {
         const CHUNK: usize = 2048;
         // `half` is this kick's length: half a step, or a whole one when two half kicks are fused.
         let half = fraction * self.time_step;
@@ -611,13 +650,24 @@ impl Simulation {
 
     /// Advances `steps` velocity-Verlet steps. `on_progress(sim)` is called every `report_every` steps and after
     /// the last; returning false stops the run after that step.
-    pub fn run<F: FnMut(&Simulation) -> bool>(&mut self, steps: u64, report_every: u64, mut on_progress: F) -> std::result::Result<(), RunError> {
+    pub fn run<F: FnMut(&Simulation) -> bool>(&mut self, steps: u64, report_every: u64, on_progress: F) -> std::result::Result<(), RunError> {
         if !self.forces_valid {
             self.compute_forces()?;
             if !self.ledger.started {
                 self.ledger.start(&self.stats, self.kinetic_energy() + self.rotational_energy());
             }
         }
+        let clock = Instant::now();
+        let before = self.timings;
+        let result = self.run_steps(steps, report_every, on_progress);
+        // The first evaluation above is setup, like LAMMPS' (not in the breakdown).
+        let t = &mut self.timings;
+        let phases = (t.pairs - before.pairs) + (t.walls - before.walls) + (t.integrate - before.integrate) + (t.neighbors - before.neighbors);
+        t.other += (clock.elapsed().as_secs_f64() - phases).max(0.0);
+        result
+    }
+
+    fn run_steps<F: FnMut(&Simulation) -> bool>(&mut self, steps: u64, report_every: u64, mut on_progress: F) -> std::result::Result<(), RunError> {
         let dt = self.time_step;
         let half = 0.5 * dt;
         let ly = self.domain.length(1);
