@@ -73,8 +73,9 @@ pub struct NeighborState {
     pub start: Vec<u32>,
     pub partner: Vec<u32>,
     pub image: Vec<u8>,
-    /// Histories of the touching slots only, in slot order (dense: the force loop streams through them).
-    pub contacts: Vec<ContactState>,
+    /// Histories of the touching slots only, in slot order (dense: the force loop streams through them), as one
+    /// run per force-loop chunk of rows (one run after a rebuild, split at the first evaluation).
+    pub contacts: Vec<Vec<ContactState>>,
     /// Whether the pair of each slot touches (its contact exists).
     pub active: Vec<bool>,
     /// First row of each force-loop chunk, and n (chosen at the first evaluation with a given thread count).
@@ -405,7 +406,7 @@ impl Simulation {
         let mut old: Vec<(u32, u32, ContactState)> = Vec::new();
         let ns = &self.neighbors;
         if ns.valid || !ns.contacts.is_empty() {
-            let mut history = ns.contacts.iter();
+            let mut history = ns.contacts.iter().flatten();
             for i in 0..ns.start.len().saturating_sub(1) {
                 for e in ns.start[i] as usize..ns.start[i + 1] as usize {
                     if ns.active[e] {
@@ -490,7 +491,7 @@ impl Simulation {
             start: list.start,
             partner: list.partner,
             image: list.image.iter().map(|im| im.0).collect(),
-            contacts,
+            contacts: vec![contacts],
             active,
             thread_bounds: Vec::new(),
             thread_spill: Vec::new(),
@@ -981,7 +982,8 @@ impl ModelVisitor for PairLoop<'_> {
         // packing is dense (the bottom of a chute), so equal numbers of pairs would not balance the threads. The
         // chunks are chosen once per neighbour list, from the contacts it starts with (a function of the state, so
         // a restarted run splits the same way).
-        if ns.thread_bounds.len() != self.threads + 1 || ns.thread_bounds.last() != Some(&n) || ns.thread_spill.len() != self.threads {
+        let resplit = ns.thread_bounds.len() != self.threads + 1 || ns.thread_bounds.last() != Some(&n) || ns.thread_spill.len() != self.threads;
+        if resplit {
             const TOUCHING_COST: usize = 10;
             let row_cost = |i: usize| {
                 let r = ns.start[i] as usize..ns.start[i + 1] as usize;
@@ -1029,23 +1031,32 @@ impl ModelVisitor for PairLoop<'_> {
                 sums.push(Accumulator { first: w[0], end: w[1], force, torque, spill_force: &mut s.0, spill_torque: &mut s.1 });
             }
         }
-        // The histories are stored densely, in slot order, for the touching slots only: each chunk reads its run of
-        // them from where the touching slots before it end, and writes the new run to its own buffer.
+        // The histories are stored densely, in slot order, for the touching slots only, one run per chunk: each
+        // chunk streams through its run and writes the new one to its own buffer, which then becomes the run.
+        let chunks = bounds.len() - 1;
+        if resplit || ns.contacts.len() != chunks {
+            let all: Vec<ContactState> = std::mem::take(&mut ns.contacts).into_iter().flatten().collect();
+            let mut all = all.into_iter();
+            ns.contacts = bounds
+                .windows(2)
+                .map(|w| {
+                    let slots = ns.start[w[0]] as usize..ns.start[w[1]] as usize;
+                    let touching = ns.active[slots].iter().filter(|&&a| a).count();
+                    all.by_ref().take(touching).collect()
+                })
+                .collect();
+        }
         let mut outputs = std::mem::take(&mut sim.contact_scratch);
-        outputs.resize_with(bounds.len() - 1, Vec::new);
-        let old_contacts = std::mem::take(&mut ns.contacts);
+        outputs.resize_with(chunks, Vec::new);
         let mut pieces: Vec<(usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)> = Vec::new();
         let mut sums = sums.into_iter();
         let mut rest_active: &mut [bool] = &mut ns.active;
         let mut offset = 0usize;
-        let mut first_old = 0usize;
-        for (w, out) in bounds.windows(2).zip(outputs.iter_mut()) {
+        for ((w, out), old) in bounds.windows(2).zip(outputs.iter_mut()).zip(&ns.contacts) {
             let (lo, hi) = (ns.start[w[0]] as usize, ns.start[w[1]] as usize);
             let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
             debug_assert_eq!(lo, offset);
-            let touching = head_a.iter().filter(|&&a| a).count();
-            pieces.push((w[0], w[1], head_a, &old_contacts[first_old..first_old + touching], out, sums.next().expect("one per chunk")));
-            first_old += touching;
+            pieces.push((w[0], w[1], head_a, &old[..], out, sums.next().expect("one per chunk")));
             rest_active = tail_a;
             offset = hi;
         }
@@ -1108,17 +1119,9 @@ impl ModelVisitor for PairLoop<'_> {
             }
         }
         sim.spill = spill;
-        let mut old_contacts = old_contacts;
-        let ns = &mut sim.neighbors;
-        if outputs.len() == 1 {
-            // One chunk: its buffer becomes the store, the old store the next buffer.
-            ns.contacts = std::mem::replace(&mut outputs[0], old_contacts);
-        } else {
-            old_contacts.clear();
-            for out in &outputs {
-                old_contacts.extend_from_slice(out);
-            }
-            ns.contacts = old_contacts;
+        // Each chunk's new run becomes its store, the old run its next buffer.
+        for (run, out) in sim.neighbors.contacts.iter_mut().zip(outputs.iter_mut()) {
+            std::mem::swap(run, out);
         }
         sim.contact_scratch = outputs;
         let mut stats = ContactStats::default();
