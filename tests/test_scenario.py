@@ -368,6 +368,12 @@ def test_run_json_is_one_object_with_the_keys(tmp_path):
     assert result["atoms"] == 200 and result["steps"] == 20 and len(result["mean_velocity"]) == 3
     assert result["mean_velocity"][2] == 0.0 and result["threads"] == 2
     assert result["atom_steps_per_second"] == pytest.approx(200 * 20 / result["wall_seconds"])
+    # the phase breakdown covers the stepping: the phases are >= 0, the pair loop ran, and they add up to no more
+    # than the run's time (wall_seconds excludes output, which "other" includes)
+    phases = result["timings"]
+    assert set(phases) == {"pairs", "walls", "integrate", "neighbors", "other"}
+    assert all(v >= 0.0 for v in phases.values()) and phases["pairs"] > 0.0
+    assert sum(phases.values()) <= result["wall_seconds"] + 0.05
 
 
 def test_restart_continues_bit_for_bit(tmp_path):
