@@ -153,8 +153,10 @@ pub fn contact_force<M: NormalModel>(
         let limit = t.friction * f_n.abs();
         if ft_len2 > limit * limit {
             // Sliding: the force sits on the Coulomb cone and the spring is what it would take to hold it.
-            ft = scale(ft, limit / ft_len2.sqrt());
-            s = scale(add(ft, scale(vt, damping)), -1.0 / t.stiffness);
+            let ratio = limit / ft_len2.sqrt();
+            ft = scale(ft, ratio);
+            // s = -(ft + c v_t) / k_t: without tangential damping that is the trial spring scaled (no division).
+            s = if damping == 0.0 { scale(s, ratio) } else { scale(add(ft, scale(vt, damping)), -1.0 / t.stiffness) };
         }
         if advance {
             c.shear = s;
