@@ -376,7 +376,8 @@ def test_run_json_is_one_object_with_the_keys(tmp_path):
     assert sum(phases.values()) <= result["wall_seconds"] + 0.05
 
 
-def test_restart_continues_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("threads", [1, 2])
+def test_restart_continues_bit_for_bit(tmp_path, threads):
     text = (EXAMPLES / "settling.toml").read_text()
     text = text.replace("vtk_every = 20000", "vtk_every = 0\ncheckpoint_every = 300").replace("every = 2000", "every = 200")
     # a dense, fast gas next to the floor: frictional collisions (tangential history) from the first steps on
@@ -384,7 +385,7 @@ def test_restart_continues_bit_for_bit(tmp_path):
     text = text.replace("speed_std = 0.05", "speed_std = 1.0")
     scenario = write(tmp_path, text)
     n = 1500
-    opts = ("--no-progress", "--json")
+    opts = ("--no-progress", "--json", "--threads", str(threads))
     full = cli("run", scenario, "--steps", 2 * n, "--out", tmp_path / "full", *opts)
     half = cli("run", scenario, "--steps", n, "--out", tmp_path / "half", *opts)
     assert full.returncode == 0 and half.returncode == 0, full.stderr + half.stderr
