@@ -461,3 +461,62 @@ def test_stress_profile_averages_to_the_box_stress():
     np.testing.assert_allclose(slabs.mean(axis=0), sim.stress(), rtol=1e-9, atol=1e-12)
     with pytest.raises(ValueError, match="axis"):
         sim.stress_profile(axis=3)
+
+
+def test_hertz_from_materials_gives_each_pair_its_own_stiffness(tmp_path):
+    # A steel and a glass sphere of different radii, head on: with hertz_from_materials the engine's largest overlap
+    # is the analyser's for the Hertz law of that pair, k_Hz = (4/3) E' sqrt(R') (ContactPair), whatever the
+    # [model] stiffness says; the automatic time step follows the pair's contact duration.
+    text = """
+[simulation]
+dimension = 3
+box = [[0.0, 0.0, 0.0], [0.02, 0.01, 0.01]]
+periodic = [true, true, true]
+gravity = [0.0, 0.0, 0.0]
+hertz_from_materials = true
+characteristic_velocity = 0.5
+
+[model]
+model = "hertz"
+stiffness = 1.0
+
+[[particles]]
+generator = "arrays"
+material = "steel"
+positions = [[0.008, 0.005, 0.005]]
+radii = [1.5e-3]
+velocities = [[0.25, 0.0, 0.0]]
+
+[[particles]]
+generator = "arrays"
+material = "soda-lime-glass"
+positions = [[0.01051, 0.005, 0.005]]
+radii = [1.0e-3]
+velocities = [[-0.25, 0.0, 0.0]]
+
+[run]
+steps = 1
+
+[output]
+directory = "out"
+every = 0
+"""
+    path = write(tmp_path, text)
+    sim = load_scenario(path).simulation
+    steel, glass = ss.Material.builtin("steel"), ss.Material.builtin("soda-lime-glass")
+    pair = ss.ContactPair.spheres(steel, 1.5e-3, glass, 1.0e-3)
+    own = ss.models.Hertz(stiffness=pair.hertz_stiffness)
+    m_eff = float(np.prod(sim.masses) / np.sum(sim.masses))
+    reference = ss.impact(own, m_eff, 0.5, trace=False)
+    assert sim.contact_duration() == pytest.approx(reference.duration, rel=1e-9)
+    assert sim.time_step == pytest.approx(reference.duration / 50, rel=1e-9)
+    deepest = 0.0
+    for _ in range(400):
+        sim.run(steps=1, progress=False)
+        x = sim.positions[:, 0]
+        deepest = max(deepest, 2.5e-3 - abs(x[1] - x[0]))
+    assert deepest == pytest.approx(reference.max_overlap, rel=2e-3)
+
+    # 2D or a linear law: an error naming the key
+    with pytest.raises(ScenarioError, match="hertz_from_materials"):
+        load_scenario(write(tmp_path, text.replace('model = "hertz"\nstiffness = 1.0', 'model = "linear_spring"\nstiffness = 1e4')))

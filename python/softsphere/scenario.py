@@ -47,7 +47,8 @@ CHUTE_DATA_HINT = ("data.chute is LAMMPS' chute-flow benchmark data file: `pip i
 _TOP_LEVEL = ("simulation", "model", "wall_model", "tangential", "materials", "particles", "walls", "lees_edwards",
               "run", "output")
 _SIMULATION_KEYS = ("dimension", "box", "periodic", "gravity", "gravity_magnitude", "gravity_chute_angle_deg",
-                    "time_step", "skin", "characteristic_velocity", "threads", "predict_velocities")
+                    "time_step", "skin", "characteristic_velocity", "threads", "predict_velocities",
+                    "hertz_from_materials")
 _TANGENTIAL_KEYS = ("stiffness", "friction", "damping", "damping_per_mass")
 _MATERIAL_KEYS = ("builtin", "youngs_modulus", "poisson_ratio", "density")
 _COMMON_PARTICLE_KEYS = ("generator", "material", "frozen", "allow_overlap")
@@ -458,6 +459,7 @@ class _Builder:
         self.characteristic_velocity = t.number("characteristic_velocity", "m/s", None, positive=True)
         self.threads = t.integer("threads", 1, minimum=1)
         self.predict_velocities = t.boolean("predict_velocities", True)
+        self.hertz_from_materials = t.boolean("hertz_from_materials", False)
 
     # --- [model], [wall_model] ---
     def _model(self, data, where):
@@ -664,7 +666,8 @@ class _Builder:
             sim = Simulation(dimension=dim, box=self.box, periodic=self.periodic, model=self.model,
                              tangential=None, gravity=self.gravity, time_step=self.time_step, skin=self.skin,
                              characteristic_velocity=self.characteristic_velocity, wall_model=self.wall_model,
-                             threads=self.threads, predict_velocities=self.predict_velocities)
+                             threads=self.threads, predict_velocities=self.predict_velocities,
+                             hertz_from_materials=self.hertz_from_materials)
         except ValueError as e:
             raise _located(e, "[simulation]") from None
         if self.tangential is not None:
@@ -1192,6 +1195,7 @@ def _parameters(scenario: Scenario) -> dict:
     p = {"dimension": sim.dimension, "box": [e.box_lower, e.box_upper], "periodic": e.periodic,
          "gravity": e.gravity, "time_step": e.time_step, "skin": e.skin, "threads": e.threads,
          "predict_velocities": e.predict_velocities, "exclude_frozen_pairs": e.exclude_frozen_pairs,
+         "hertz_from_materials": e.hertz_from_materials,
          "shear_rate": e.shear_rate, "model": sim.model.to_dict(),
          "characteristic_velocity": sim.characteristic_velocity, "walls": sim._walls,
          "particles": len(sim.radii), "frozen_particles": int(sim.frozen.sum()), "blocks": scenario.blocks,

@@ -60,11 +60,14 @@ class Simulation:
         particle speeds, gravity, walls and shear, at least 0.1 m/s)
     wall_model : law of particle-wall contacts (default: ``model``)
     threads : force-loop threads
+    hertz_from_materials : 3D Hertz laws only: each pair takes its own k_Hz = (4/3) E' sqrt(R') from its radii and
+        materials (a wall contact: R' = the radius, E' with the wall's material or a rigid wall), not the law's one
+        ``stiffness``; the automatic time step uses the stiffest possible pair
     """
 
     def __init__(self, dimension=3, box=((0, 0, 0), (1, 1, 1)), periodic=(True, True, False), model=None,
                  tangential=None, gravity=(0, 0, -9.81), time_step=None, skin=None, characteristic_velocity=None,
-                 wall_model=None, threads=1, predict_velocities=True):
+                 wall_model=None, threads=1, predict_velocities=True, hertz_from_materials=False):
         if not isinstance(model, NormalModel):
             raise TypeError("model must be a softsphere.models model, e.g. softsphere.models.Hertz(stiffness)")
         if dimension not in (2, 3):
@@ -86,6 +89,8 @@ class Simulation:
             self._engine.set_wall_model(wall_model.core)
         self._engine.threads = int(threads)
         self._engine.predict_velocities = bool(predict_velocities)
+        if hertz_from_materials:
+            self._engine.hertz_from_materials = True
         self._walls = []
         self._ready = False
 
@@ -151,6 +156,16 @@ class Simulation:
             speeds.append(abs(rate) * 2 * float(self.radii.max()))
         return max(speeds)
 
+    def contact_model_for_time_step(self):
+        """The law whose contacts are shortest: the model itself, or with ``hertz_from_materials`` the model at the
+        largest k_Hz a pair of the particles present (or a particle on a wall) can have."""
+        k = self._engine.largest_pair_hertz_stiffness()
+        if k is None:
+            return self.model
+        params = self.model.parameters()
+        params["stiffness"] = k
+        return type(self.model)(**params)
+
     def contact_duration(self, impact_velocity=None) -> float:
         """Shortest contact duration of the scenario at the characteristic speed, s (smallest effective mass)."""
         masses = self.masses
@@ -158,9 +173,10 @@ class Simulation:
             raise ValueError("invalid particles = 0: add particles before asking for a contact duration")
         v0 = self.estimated_impact_velocity() if impact_velocity is None else float(impact_velocity)
         m_small = float(np.sort(masses)[:2].prod() / np.sort(masses)[:2].sum()) if len(masses) > 1 else float(masses[0])
-        r = impact(self.model, m_small, v0, trace=False)
+        model = self.contact_model_for_time_step()
+        r = impact(model, m_small, v0, trace=False)
         if not r.ended:
-            return math.pi * self.model.time_scale(m_small, v0)
+            return math.pi * model.time_scale(m_small, v0)
         return r.duration
 
     def _prepare(self):

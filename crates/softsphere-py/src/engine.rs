@@ -153,6 +153,19 @@ impl PyEngine {
     fn set_predict_velocities(&mut self, on: bool) {
         self.sim.predict_velocities = on;
     }
+    /// Hertz laws take each pair's k_Hz = (4/3) E' sqrt(R') from its radii and materials (3D, Hertz laws only).
+    #[getter]
+    fn hertz_from_materials(&self) -> bool {
+        self.sim.hertz_from_materials
+    }
+    #[setter]
+    fn set_hertz_from_materials(&mut self, on: bool) -> PyResult<()> {
+        self.sim.set_hertz_from_materials(on).map_err(value_error)
+    }
+    /// The largest k_Hz any pair or wall contact can have with the particles present (N/m^1.5), or None.
+    fn largest_pair_hertz_stiffness(&self) -> Option<f64> {
+        self.sim.largest_pair_hertz_stiffness()
+    }
     #[getter]
     fn exclude_frozen_pairs(&self) -> bool {
         self.sim.exclude_frozen_pairs

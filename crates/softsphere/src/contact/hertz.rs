@@ -76,6 +76,9 @@ impl NormalModel for Hertz {
     fn elastic_energy(&self, overlap: f64, _h: &NormalHistory) -> f64 {
         hertz_energy(self.stiffness, overlap)
     }
+    fn with_hertz_stiffness(&self, stiffness: f64) -> Option<Self> {
+        Some(Self { stiffness })
+    }
     fn time_scale(&self, m: f64, v0: f64) -> f64 {
         hertz_time_scale(self.stiffness, m, v0)
     }
@@ -140,6 +143,9 @@ impl NormalModel for DampedHertz {
     }
     fn elastic_energy(&self, overlap: f64, _h: &NormalHistory) -> f64 {
         hertz_energy(self.stiffness, overlap)
+    }
+    fn with_hertz_stiffness(&self, stiffness: f64) -> Option<Self> {
+        Some(Self { stiffness, ..*self })
     }
     fn time_scale(&self, m: f64, v0: f64) -> f64 {
         hertz_time_scale(self.stiffness, m, v0)

@@ -135,6 +135,12 @@ pub trait NormalModel: Clone + Send + Sync + 'static {
     /// Elastic energy stored in the contact, J (what would be returned on elastic unloading).
     fn elastic_energy(&self, overlap: f64, history: &NormalHistory) -> f64;
 
+    /// The same law with its Hertz stiffness k_Hz set to `stiffness` (N/m^1.5), for a pair whose stiffness follows
+    /// from its own radii and materials, k_Hz = (4/3) E' sqrt(R'); None for laws without a Hertz stiffness.
+    fn with_hertz_stiffness(&self, _stiffness: f64) -> Option<Self> {
+        None
+    }
+
     /// Time scale of a contact at impact speed `impact_velocity`, s: the integrator's unit of time.
     fn time_scale(&self, effective_mass: f64, impact_velocity: f64) -> f64;
 

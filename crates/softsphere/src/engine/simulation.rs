@@ -126,6 +126,12 @@ pub struct Simulation {
     pub disk_thickness: f64,
     /// Pairs of frozen particles get no neighbour entry (they cannot move relative to each other).
     pub exclude_frozen_pairs: bool,
+    /// Hertz laws take each pair's own stiffness k_Hz = (4/3) E' sqrt(R') from its radii and materials (walls:
+    /// R' = the particle's radius, E' with the wall's material, a rigid wall without one) instead of the law's one
+    /// `stiffness` (3D only). The law's other parameters are kept (Tsuji's alpha keeps the restitution; a constant
+    /// dashpot does not).
+    #[serde(default)]
+    pub hertz_from_materials: bool,
     pub step: u64,
     /// s
     pub time: f64,
@@ -176,6 +182,7 @@ impl Simulation {
             walls: Vec::new(),
             disk_thickness: 1.0,
             exclude_frozen_pairs: true,
+            hertz_from_materials: false,
             step: 0,
             time: 0.0,
             ledger: Ledger::default(),
@@ -241,6 +248,46 @@ impl Simulation {
         self.wall_model = m;
         self.forces_valid = false;
         Ok(())
+    }
+
+    /// Switches per-pair Hertz stiffness from radii and materials on or off (see `hertz_from_materials`).
+    pub fn set_hertz_from_materials(&mut self, on: bool) -> Result<()> {
+        if on {
+            if self.domain.dimension != 3 {
+                return Err(ParamError::new("hertz_from_materials", "true", "3D only: 2D line contacts have no Hertz stiffness (use a linear law)"));
+            }
+            for (what, m) in [("model", Some(&self.model)), ("wall_model", self.wall_model.as_ref())] {
+                if let Some(m) = m {
+                    if !m.visit(HasHertzStiffness) {
+                        return Err(ParamError::new("hertz_from_materials", format!("true with {what} {}", m.name()), "a Hertz law: hertz, damped_hertz, viscoelastic_hertz or tsuji_hertz"));
+                    }
+                }
+            }
+        }
+        self.hertz_from_materials = on;
+        self.forces_valid = false;
+        Ok(())
+    }
+
+    /// The largest Hertz stiffness any pair or wall contact of the particles present can have (N/m^1.5), when
+    /// `hertz_from_materials`: the largest two radii with the two stiffest materials, or a particle on a wall.
+    pub fn largest_pair_hertz_stiffness(&self) -> Option<f64> {
+        if !self.hertz_from_materials || self.particles.is_empty() {
+            return None;
+        }
+        let mut radii = self.particles.radius.clone();
+        radii.sort_by(|a, b| b.total_cmp(a));
+        let r_pair = if radii.len() > 1 { radii[0] * radii[1] / (radii[0] + radii[1]) } else { 0.0 };
+        let mut moduli: Vec<f64> = self.particles.material.iter().map(|&m| self.materials[m as usize].plane_strain_modulus()).collect();
+        moduli.sort_by(|a, b| b.total_cmp(a));
+        moduli.dedup();
+        let e_pair = if moduli.len() > 1 { harmonic(moduli[0], moduli[1]) } else { 0.5 * moduli[0] };
+        let mut k = 4.0 / 3.0 * e_pair * r_pair.sqrt();
+        for w in &self.walls {
+            let e_wall = w.material.map_or(moduli[0], |m| harmonic(moduli[0], self.materials[m as usize].plane_strain_modulus()));
+            k = k.max(4.0 / 3.0 * e_wall * radii[0].sqrt());
+        }
+        Some(k)
     }
 
     pub fn set_lees_edwards(&mut self, shear_rate: f64) -> Result<()> {
@@ -875,6 +922,8 @@ impl Accumulator<'_> {
 /// What the force of a touching pair needs besides the pair.
 struct PairContext<'a, M> {
     model: &'a M,
+    /// Per-pair Hertz stiffness from materials, when on.
+    moduli: Option<&'a ModulusTable>,
     tangential: Option<&'a Tangential>,
     p: &'a Particles,
     dt: f64,
@@ -925,7 +974,14 @@ fn touching_pair<M: NormalModel>(
         omega_j: p.angular_velocity[j],
         effective_mass: m_eff,
     };
-    let cf = contact_force(ctx.model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full, ctx.advance);
+    let law;
+    let model = if ctx.moduli.is_some() {
+        law = ModulusTable::law(ctx.moduli, ctx.model, p, i, j);
+        &law
+    } else {
+        ctx.model
+    };
+    let cf = contact_force(model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full, ctx.advance);
     kept.push(c);
     sum.add(i, scale(cf.on_j, -1.0), cf.torque_i);
     sum.add(j, cf.on_j, cf.torque_j);
@@ -943,6 +999,45 @@ fn touching_pair<M: NormalModel>(
     }
     if ky != 0 {
         st.shear_force -= ky as f64 * cf.on_j[0];
+    }
+}
+
+struct HasHertzStiffness;
+impl ModelVisitor for HasHertzStiffness {
+    type Output = bool;
+    fn visit<M: NormalModel>(self, m: &M) -> bool {
+        m.with_hertz_stiffness(1.0).is_some()
+    }
+}
+
+fn harmonic(a: f64, b: f64) -> f64 {
+    a * b / (a + b)
+}
+
+/// Effective moduli E' of every pair of materials, Pa (row-major), for per-pair Hertz stiffness.
+struct ModulusTable {
+    count: usize,
+    pair: Vec<f64>,
+}
+
+impl ModulusTable {
+    fn new(materials: &[Material]) -> Self {
+        let e: Vec<f64> = materials.iter().map(|m| m.plane_strain_modulus()).collect();
+        ModulusTable { count: e.len(), pair: e.iter().flat_map(|&a| e.iter().map(move |&b| harmonic(a, b))).collect() }
+    }
+
+    /// The law for the pair of particles i, j (their own k_Hz), or the law itself when not per pair.
+    #[inline]
+    fn law<M: NormalModel>(table: Option<&Self>, model: &M, p: &Particles, i: usize, j: usize) -> M {
+        match table {
+            Some(t) => {
+                let e = t.pair[p.material[i] as usize * t.count + p.material[j] as usize];
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let k = 4.0 / 3.0 * e * (ri * rj / (ri + rj)).sqrt();
+                model.with_hertz_stiffness(k).unwrap_or_else(|| model.clone())
+            }
+            None => model.clone(),
+        }
     }
 }
 
@@ -1068,7 +1163,9 @@ impl ModelVisitor for PairLoop<'_> {
             let (sh, dv) = domain.image_shift(super::domain::Image(c));
             (sh, dv, super::domain::Image(c).k()[1])
         }).collect();
-        let ctx = PairContext { model, tangential, p, dt, full, advance: self.advance };
+        let moduli = sim.hertz_from_materials.then(|| ModulusTable::new(&sim.materials));
+        let moduli = moduli.as_ref();
+        let ctx = PairContext { model, moduli, tangential, p, dt, full, advance: self.advance };
         let work = |(i0, i1, active, old, out, mut sum): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)|
          -> (ContactStats, Vec<[f64; 9]>) {
             sum.force.iter_mut().for_each(|f| *f = [0.0; 3]);
@@ -1094,7 +1191,8 @@ impl ModelVisitor for PairLoop<'_> {
                     if r2 >= rsum * rsum {
                         if let Some(c) = previous {
                             let rate = -dot(add(sub(p.velocity[j], p.velocity[i]), dv_shift), d) / r2.sqrt();
-                            st.normal_work += closing_work(model, c, effective_mass(p, i, j), rate);
+                            let law = ModulusTable::law(moduli, model, p, i, j);
+                            st.normal_work += closing_work(&law, c, effective_mass(p, i, j), rate);
                             *a = false;
                         }
                         continue;
@@ -1163,6 +1261,17 @@ impl ModelVisitor for WallLoop<'_> {
         let dt = sim.time_step;
         let buf = &mut sim.accumulated;
         let virial = &mut sim.particle_virial;
+        let per_pair = sim.hertz_from_materials;
+        let materials = &sim.materials;
+        // The wall law of particle k: its own k_Hz = (4/3) E' sqrt(r_k) when per pair.
+        let wall_law = |k: usize, wall_material: Option<u16>| -> M {
+            if !per_pair {
+                return model.clone();
+            }
+            let e_p = materials[p.material[k] as usize].plane_strain_modulus();
+            let e = wall_material.map_or(e_p, |m| harmonic(e_p, materials[m as usize].plane_strain_modulus()));
+            model.with_hertz_stiffness(4.0 / 3.0 * e * p.radius[k].sqrt()).unwrap_or_else(|| model.clone())
+        };
         for wall in sim.walls.iter_mut() {
             let mut total = [0.0; 3];
             let (point, normal) = (wall.point, wall.normal);
@@ -1173,7 +1282,7 @@ impl ModelVisitor for WallLoop<'_> {
                 if overlap <= 0.0 {
                     if *a {
                         let rate = dot(sub(p.velocity[k], wall.velocity), normal);
-                        st.normal_work += closing_work(model, slot, p.mass[k], -rate);
+                        st.normal_work += closing_work(&wall_law(k, wall.material), slot, p.mass[k], -rate);
                         *slot = ContactState::default();
                         *a = false;
                     }
@@ -1190,7 +1299,8 @@ impl ModelVisitor for WallLoop<'_> {
                     omega_j: [0.0; 3],
                     effective_mass: p.mass[k],
                 };
-                let cf = contact_force(model, tangential, &kin, slot, a, dt, self.full, self.advance);
+                let law = wall_law(k, wall.material);
+                let cf = contact_force(&law, tangential, &kin, slot, a, dt, self.full, self.advance);
                 sub_assign(&mut buf.0[k], cf.on_j);
                 add_assign(&mut buf.1[k], cf.torque_i);
                 add_assign(&mut total, cf.on_j);

@@ -416,3 +416,88 @@ fn tangential_spring_starts_unstretched_and_stretches_by_one_step_per_step() {
     sim.run(9, 0, |_| true).unwrap();
     assert!((lateral(&sim) / (10.0 * expected) - 1.0).abs() < 1e-2, "after 10 steps: {} vs {}", lateral(&sim), 10.0 * expected);
 }
+
+/// Head-on collision of two different spheres (radii, materials) under a per-pair Hertz law: (restitution, largest
+/// overlap) measured in the engine.
+fn unequal_pair_collision(model: AnyNormalModel, v0: f64) -> (f64, f64, Simulation) {
+    let (r1, r2) = (1.0e-3, 1.5e-3);
+    let domain = Domain::new(3, [0.0; 3], [0.02, 0.01, 0.01], [true; 3]).unwrap();
+    let mut sim = Simulation::new(domain, model, 1e-9).unwrap();
+    let gap = 1e-5;
+    sim.add_particles(&[[0.008, 0.005, 0.005]], &[r1], glass(), Some(&[[0.5 * v0, 0.0, 0.0]]), None, false).unwrap();
+    sim.add_particles(&[[0.008 + r1 + r2 + gap, 0.005, 0.005]], &[r2], Material::builtin("steel").unwrap(), Some(&[[-0.5 * v0, 0.0, 0.0]]), None, false).unwrap();
+    sim.set_hertz_from_materials(true).unwrap();
+    sim.set_skin(1e-4).unwrap();
+    (0.0, 0.0, sim)
+}
+
+#[test]
+fn per_pair_hertz_stiffness_follows_radii_and_materials() {
+    // The engine's collision of a glass and a steel sphere of different radii equals the analyser's for the
+    // Hertz law of that pair, k_Hz = (4/3) E' sqrt(R') from ContactPair (the law's own stiffness is ignored).
+    let v0 = 0.5;
+    let alpha = TsujiHertz::from_restitution(1.0, 0.8, EndRule::Overlap).unwrap().alpha;
+    let laws: [fn(f64, f64) -> AnyNormalModel; 2] = [
+        |k, _| AnyNormalModel::Hertz(Hertz { stiffness: k }),
+        |k, alpha| AnyNormalModel::TsujiHertz(TsujiHertz { stiffness: k, alpha, end: EndRule::Overlap }),
+    ];
+    for law in laws {
+        let model = law(1.0, alpha);
+        let (_, _, mut sim) = unequal_pair_collision(model.clone(), v0);
+        let pair = crate::material::ContactPair::spheres(&glass(), 1.0e-3, Some(&Material::builtin("steel").unwrap()), Some(1.5e-3)).unwrap();
+        let m_eff = sim.particles.mass[0] * sim.particles.mass[1] / (sim.particles.mass[0] + sim.particles.mass[1]);
+        let own = law(pair.hertz_stiffness(), alpha);
+        let reference = impact(&own, m_eff, v0, Method::Auto, false).unwrap();
+        sim.set_time_step(reference.duration / 200.0).unwrap();
+        let (mut max_overlap, mut steps) = (0.0f64, 0);
+        let gap_of = |sim: &Simulation| {
+            let p = &sim.particles;
+            (p.position[1][0] - p.position[0][0]).abs() - (p.radius[0] + p.radius[1])
+        };
+        let before = 20_000;
+        while steps < before && (steps < 10 || gap_of(&sim) < 1e-5) {
+            sim.run(1, 0, |_| true).unwrap();
+            max_overlap = max_overlap.max(-gap_of(&sim));
+            steps += 1;
+        }
+        let p = &sim.particles;
+        let (a, b) = if p.id[0] == 0 { (0, 1) } else { (1, 0) };
+        let e = (p.velocity[b][0] - p.velocity[a][0]) / v0;
+        assert!((e - reference.restitution).abs() < 2e-3, "{}: e {} vs {}", model.name(), e, reference.restitution);
+        assert!((max_overlap / reference.max_overlap - 1.0).abs() < 1e-3, "{}: overlap {} vs {}", model.name(), max_overlap, reference.max_overlap);
+        let k_max = sim.largest_pair_hertz_stiffness().unwrap();
+        assert!((k_max / pair.hertz_stiffness() - 1.0).abs() < 1e-12, "largest pair stiffness {k_max}");
+    }
+    // Only Hertz laws, only in 3D.
+    let domain = Domain::new(3, [0.0; 3], [0.01; 3], [true; 3]).unwrap();
+    let mut linear = Simulation::new(domain, AnyNormalModel::LinearSpring(LinearSpring { stiffness: 1e4 }), 1e-6).unwrap();
+    let err = linear.set_hertz_from_materials(true).unwrap_err().to_string();
+    assert!(err.contains("hertz_from_materials") && err.contains("a Hertz law"), "{err}");
+    let domain = Domain::new(2, [0.0; 3], [0.01, 0.01, 0.0], [true, true, false]).unwrap();
+    let mut planar = Simulation::new(domain, AnyNormalModel::Hertz(Hertz { stiffness: 1.0 }), 1e-6).unwrap();
+    assert!(planar.set_hertz_from_materials(true).unwrap_err().to_string().contains("3D only"));
+}
+
+#[test]
+fn per_pair_hertz_stiffness_on_a_wall_uses_the_wall_material() {
+    // A glass sphere hitting a steel wall head on: the largest overlap is the analyser's for ContactPair::sphere_wall
+    // (R' = r, E' of glass and steel).
+    let (r, v0) = (1.2e-3, 0.4);
+    let domain = Domain::new(3, [0.0; 3], [0.01, 0.01, 0.01], [true, true, false]).unwrap();
+    let mut sim = Simulation::new(domain, AnyNormalModel::Hertz(Hertz { stiffness: 1.0 }), 1e-9).unwrap();
+    sim.add_particles(&[[0.005, 0.005, r + 1e-5]], &[r], glass(), Some(&[[0.0, 0.0, -v0]]), None, false).unwrap();
+    sim.add_wall([0.0; 3], [0.0, 0.0, 1.0], [0.0; 3], Some(Material::builtin("steel").unwrap())).unwrap();
+    sim.set_hertz_from_materials(true).unwrap();
+    sim.set_skin(1e-4).unwrap();
+    let pair = crate::material::ContactPair::sphere_wall(&glass(), r, Some(&Material::builtin("steel").unwrap())).unwrap();
+    let reference = impact(&AnyNormalModel::Hertz(Hertz { stiffness: pair.hertz_stiffness() }), sim.particles.mass[0], v0, Method::Auto, false).unwrap();
+    sim.set_time_step(reference.duration / 200.0).unwrap();
+    let mut deepest = 0.0f64;
+    for _ in 0..2000 {
+        sim.run(1, 0, |_| true).unwrap();
+        deepest = deepest.max(r - sim.particles.position[0][2]);
+    }
+    assert!((deepest / reference.max_overlap - 1.0).abs() < 1e-3, "overlap {deepest} vs {}", reference.max_overlap);
+    assert!(sim.particles.velocity[0][2] > 0.999 * v0, "elastic rebound: {}", sim.particles.velocity[0][2]);
+    assert!((sim.largest_pair_hertz_stiffness().unwrap() / pair.hertz_stiffness() - 1.0).abs() < 1e-12);
+}
