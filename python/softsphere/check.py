@@ -359,7 +359,10 @@ class _Context:
         e = sim._engine
         self.dim = dim = sim.dimension
         self.kg = "kg" if dim == 3 else "kg/m"  # 2D: masses per unit depth
-        self.model = sim.model
+        # With per-pair Hertz stiffness (hertz_from_materials) the checks judge the stiffest pair the particles can
+        # form: the shortest contacts, the time step's limit (its overlaps are the smallest, which the overlap check
+        # then understates for softer pairs by at most their stiffness ratio to the power 2/5).
+        self.model = sim.contact_model_for_time_step()
         self.wall_model = opts["wall_model"]
         self.radii = sim.radii
         self.masses = sim.masses
