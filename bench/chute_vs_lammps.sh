@@ -41,24 +41,9 @@ RUN_DIR=${CHUTE_RUN_DIR:-$(mktemp -d /tmp/softsphere-chute.XXXXXX)}
 mkdir -p "$RUN_DIR"
 RUN_DIR=$(cd "$RUN_DIR" && pwd)
 
-# One thread per MPI rank for LAMMPS (its wheel is built with OpenMP), and no oversubscription by BLAS pools.
-export OMP_NUM_THREADS=1
-
-log() { printf '%s\n' "$*" >&2; }
-
 # ---------------------------------------------------------------------------------------------- 1. scratch venv
-lammps_ok=1
-if [[ ! -x "$VENV/bin/lmp" || ! -x "$VENV/bin/mpirun" || ! -x "$VENV/bin/python" ]]; then
-    log "installing lammps and mpich into $VENV (about 100 MB, once)"
-    if ! { [[ -x "$VENV/bin/python" ]] || python3 -m venv "$VENV"; } ||
-       ! "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check lammps mpich >"$RUN_DIR/pip.log" 2>&1; then
-        log "could not install lammps/mpich into $VENV; see $RUN_DIR/pip.log:"
-        tail -n 5 "$RUN_DIR/pip.log" >&2 2>/dev/null
-        lammps_ok=0
-    fi
-fi
-PY=python3
-[[ -x "$VENV/bin/python" ]] && PY="$VENV/bin/python"
+# shellcheck source=bench/lammps_venv.sh
+source "$REPO/bench/lammps_venv.sh"
 
 # ---------------------------------------------------------------------------------------------- 2. inputs
 if (( lammps_ok )); then
