@@ -280,7 +280,6 @@ impl Simulation {
         let r_pair = if radii.len() > 1 { radii[0] * radii[1] / (radii[0] + radii[1]) } else { 0.0 };
         let mut moduli: Vec<f64> = self.particles.material.iter().map(|&m| self.materials[m as usize].plane_strain_modulus()).collect();
         moduli.sort_by(|a, b| b.total_cmp(a));
-        moduli.dedup();
         let e_pair = if moduli.len() > 1 { harmonic(moduli[0], moduli[1]) } else { 0.5 * moduli[0] };
         let mut k = 4.0 / 3.0 * e_pair * r_pair.sqrt();
         for w in &self.walls {

@@ -501,3 +501,22 @@ fn per_pair_hertz_stiffness_on_a_wall_uses_the_wall_material() {
     assert!(sim.particles.velocity[0][2] > 0.999 * v0, "elastic rebound: {}", sim.particles.velocity[0][2]);
     assert!((sim.largest_pair_hertz_stiffness().unwrap() / pair.hertz_stiffness() - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn largest_pair_hertz_stiffness_bounds_every_pair() {
+    // Two steel spheres and a larger glass one: the bound takes the two largest radii and the two stiffest
+    // materials (steel with steel), so it is at least every actual pair's k_Hz.
+    let domain = Domain::new(3, [0.0; 3], [0.02; 3], [true; 3]).unwrap();
+    let mut sim = Simulation::new(domain, AnyNormalModel::Hertz(Hertz { stiffness: 1.0 }), 1e-9).unwrap();
+    let steel = Material::builtin("steel").unwrap();
+    sim.add_particles(&[[0.002, 0.01, 0.01], [0.006, 0.01, 0.01]], &[1e-3, 1e-3], steel.clone(), None, None, false).unwrap();
+    sim.add_particles(&[[0.012, 0.01, 0.01]], &[2e-3], glass(), None, None, false).unwrap();
+    sim.set_hertz_from_materials(true).unwrap();
+    let bound = sim.largest_pair_hertz_stiffness().unwrap();
+    let pair = |m1: &Material, r1: f64, m2: &Material, r2: f64| crate::material::ContactPair::spheres(m1, r1, Some(m2), Some(r2)).unwrap().hertz_stiffness();
+    for k in [pair(&steel, 1e-3, &steel, 1e-3), pair(&steel, 1e-3, &glass(), 2e-3)] {
+        assert!(bound >= k * (1.0 - 1e-12), "bound {bound} < pair {k}");
+    }
+    let steel_pair_at_largest_radii = 4.0 / 3.0 * 0.5 * steel.plane_strain_modulus() * (1e-3f64 * 2e-3 / 3e-3).sqrt();
+    assert!((bound / steel_pair_at_largest_radii - 1.0).abs() < 1e-12);
+}
