@@ -369,7 +369,7 @@ def test_run_json_is_one_object_with_the_keys(tmp_path):
     assert result["mean_velocity"][2] == 0.0 and result["threads"] == 2
     assert result["atom_steps_per_second"] == pytest.approx(200 * 20 / result["wall_seconds"])
     # the phase breakdown covers the stepping: the phases are >= 0, the pair loop ran, and they add up to no more
-    # than the run's time (wall_seconds excludes output, which "other" includes)
+    # than the run's time (plus the setup evaluation, which is counted in its phases)
     phases = result["timings"]
     assert set(phases) == {"pairs", "walls", "integrate", "neighbors", "other"}
     assert all(v >= 0.0 for v in phases.values()) and phases["pairs"] > 0.0
@@ -520,3 +520,38 @@ every = 0
     # 2D or a linear law: an error naming the key
     with pytest.raises(ScenarioError, match="hertz_from_materials"):
         load_scenario(write(tmp_path, text.replace('model = "hertz"\nstiffness = 1.0', 'model = "linear_spring"\nstiffness = 1e4')))
+
+
+def _pressed_dashpot_pair():
+    model = ss.models.LinearDashpot(stiffness=1e4, damping=2.0)
+    sim = ss.Simulation(dimension=3, box=((0, 0, 0), (0.02, 0.02, 0.02)), periodic=(True, True, True), model=model,
+                        gravity=(0, 0, 0), time_step=1e-6, skin=1e-4)
+    sim.add_particles([[0.009, 0.01, 0.01], [0.011 - 1e-5, 0.01, 0.01]], 1e-3, ss.Material.builtin("glass"),
+                      allow_overlap=True)
+    return sim
+
+
+def test_setting_velocities_re_evaluates_velocity_dependent_forces():
+    # A pressed dashpot pair at rest pushes with k delta; once the bodies are set approaching at v, the force seen
+    # (before any step) is k delta + c v, not the stale one.
+    sim = _pressed_dashpot_pair()
+    sim.observe()
+    assert sim.forces[1, 0] == pytest.approx(1e4 * 1e-5, rel=1e-9)
+    v = 0.01
+    sim.velocities = [[0.5 * v, 0, 0], [-0.5 * v, 0, 0]]
+    sim.observe()
+    assert sim.forces[1, 0] == pytest.approx(1e4 * 1e-5 + 2.0 * v, rel=1e-9)
+
+
+def test_a_checkpoint_whose_histories_do_not_fit_its_neighbour_list_is_refused(tmp_path):
+    sim = _pressed_dashpot_pair()
+    sim.run(steps=2, progress=False)
+    sim.checkpoint(tmp_path / "c.json")
+    state = json.loads((tmp_path / "c.json").read_text())
+    runs = state["engine"]["neighbors"]["contacts"]
+    assert sum(len(r) for r in runs) == 1  # the one touching pair
+    runs[0].clear()
+    (tmp_path / "bad.json").write_text(json.dumps(state))
+    with pytest.raises(ValueError, match="contact histories do not match"):
+        ss.Simulation.restore(tmp_path / "bad.json")
+    assert ss.Simulation.restore(tmp_path / "c.json").step_count == 2

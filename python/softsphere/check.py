@@ -364,6 +364,11 @@ class _Context:
         # then understates for softer pairs by at most their stiffness ratio to the power 2/5).
         self.model = sim.contact_model_for_time_step()
         self.wall_model = opts["wall_model"]
+        if self.wall_model is not None and e.hertz_from_materials:
+            # the wall law's own stiffness is unused too: judge it at the stiffest contact as well
+            k = e.largest_pair_hertz_stiffness()
+            if k is not None:
+                self.wall_model = type(self.wall_model)(**{**self.wall_model.parameters(), "stiffness": k})
         self.radii = sim.radii
         self.masses = sim.masses
         self.frozen = sim.frozen.astype(bool)

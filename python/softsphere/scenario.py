@@ -1169,7 +1169,7 @@ def run_scenario(scenario: Scenario, *, steps: int | None = None, time: float | 
     done = sim.step_count - start_step
     result = _result(sim, done, wall)
     # Where the stepping time went (engine phases, s; LAMMPS' timing breakdown): pairs, walls, integrate,
-    # neighbors, other (the last includes output callbacks, which wall_seconds excludes).
+    # neighbors, other. Output between chunks is in none of them (wall_seconds excludes it too).
     result["timings"] = {k: v - phases0.get(k, 0.0) for k, v in sim._engine.timings}
     result.update({"start_step": start_step, "interrupted": interrupted,
                    "output_directory": os.path.abspath(writer.dir),

@@ -311,6 +311,8 @@ impl PyEngine {
             }
             self.sim.particles.velocity[idx[id] as usize] = row;
         }
+        // Velocity-dependent forces (dashpots, friction) must see the new velocities.
+        self.sim.invalidate_forces();
         Ok(())
     }
 
@@ -334,6 +336,7 @@ impl PyEngine {
             }
             self.sim.particles.angular_velocity[idx[id] as usize] = w;
         }
+        self.sim.invalidate_forces();
         Ok(())
     }
 
@@ -363,6 +366,11 @@ impl PyEngine {
     #[staticmethod]
     fn from_checkpoint_json(text: &str) -> PyResult<Self> {
         let sim: Simulation = serde_json::from_str(text).map_err(|e| PyValueError::new_err(format!("invalid checkpoint: {e}")))?;
+        if !sim.neighbors.consistent() {
+            return Err(PyValueError::new_err(
+                "invalid checkpoint: the neighbour list and its contact histories do not match (one history per touching pair)",
+            ));
+        }
         Ok(PyEngine { sim })
     }
 }

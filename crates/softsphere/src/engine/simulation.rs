@@ -102,7 +102,7 @@ pub struct PhaseTimes {
     pub integrate: f64,
     /// Neighbour-list rebuilds (wrap, re-sort, list build, history transfer).
     pub neighbors: f64,
-    /// Everything else in `run`: velocity prediction, ledger, observations, progress callbacks.
+    /// Everything else in `run`: velocity prediction, ledger, observation sums, progress callbacks.
     pub other: f64,
 }
 
@@ -165,6 +165,17 @@ pub struct Simulation {
     particle_virial: Vec<[f64; 9]>,
 }
 
+impl NeighborState {
+    /// Whether the stored histories fit the list: one per touching slot (a checkpoint is checked on loading).
+    pub fn consistent(&self) -> bool {
+        let slots = self.partner.len();
+        let touching = self.active.iter().filter(|&&a| a).count();
+        let stored: usize = self.contacts.iter().map(Vec::len).sum();
+        !self.valid
+            || (self.active.len() == slots && self.image.len() == slots && self.start.last().map_or(slots == 0, |&e| e as usize == slots) && stored == touching)
+    }
+}
+
 impl Simulation {
     pub fn new(domain: Domain, model: AnyNormalModel, time_step: f64) -> Result<Self> {
         model.validate()?;
@@ -203,6 +214,12 @@ impl Simulation {
 
     pub fn dimension(&self) -> usize {
         self.domain.dimension
+    }
+
+    /// Forces are re-evaluated before the next step (velocities changed from outside, say); the neighbour list
+    /// and the contact histories stay.
+    pub fn invalidate_forces(&mut self) {
+        self.forces_valid = false;
     }
 
     fn invalidate(&mut self) {
@@ -244,6 +261,9 @@ impl Simulation {
     pub fn set_wall_model(&mut self, m: Option<AnyNormalModel>) -> Result<()> {
         if let Some(m) = &m {
             m.validate()?;
+            if self.hertz_from_materials && !m.visit(HasHertzStiffness) {
+                return Err(ParamError::new("wall_model", m.name(), "a Hertz law while hertz_from_materials is on: hertz, damped_hertz, viscoelastic_hertz or tsuji_hertz"));
+            }
         }
         self.wall_model = m;
         self.forces_valid = false;
@@ -270,7 +290,8 @@ impl Simulation {
     }
 
     /// The largest Hertz stiffness any pair or wall contact of the particles present can have (N/m^1.5), when
-    /// `hertz_from_materials`: the largest two radii with the two stiffest materials, or a particle on a wall.
+    /// `hertz_from_materials`: the largest two radii with the two stiffest materials, or a particle on a wall. None
+    /// when off or when no contact can form.
     pub fn largest_pair_hertz_stiffness(&self) -> Option<f64> {
         if !self.hertz_from_materials || self.particles.is_empty() {
             return None;
@@ -286,7 +307,8 @@ impl Simulation {
             let e_wall = w.material.map_or(moduli[0], |m| harmonic(moduli[0], self.materials[m as usize].plane_strain_modulus()));
             k = k.max(4.0 / 3.0 * e_wall * radii[0].sqrt());
         }
-        Some(k)
+        // One particle and no wall: no contact can form.
+        (k > 0.0).then_some(k)
     }
 
     pub fn set_lees_edwards(&mut self, shear_rate: f64) -> Result<()> {
@@ -707,7 +729,8 @@ impl Simulation {
         let clock = Instant::now();
         let before = self.timings;
         let result = self.run_steps(steps, report_every, on_progress);
-        // The first evaluation above is setup, like LAMMPS' (not in the breakdown).
+        // Phases are counted wherever they run (the setup evaluation above and observe() too); `other` is the rest
+        // of the stepping itself.
         let t = &mut self.timings;
         let phases = (t.pairs - before.pairs) + (t.walls - before.walls) + (t.integrate - before.integrate) + (t.neighbors - before.neighbors);
         t.other += (clock.elapsed().as_secs_f64() - phases).max(0.0);
@@ -1200,6 +1223,7 @@ impl ModelVisitor for PairLoop<'_> {
                     touching_pair(&ctx, &pair, previous, a, &mut kept, &mut sum, &mut st, &mut virial);
                 }
             }
+            debug_assert!(old.next().is_none(), "a stored history was not read");
             *out = kept;
             (st, virial)
         };

@@ -473,6 +473,12 @@ fn per_pair_hertz_stiffness_follows_radii_and_materials() {
     let mut linear = Simulation::new(domain, AnyNormalModel::LinearSpring(LinearSpring { stiffness: 1e4 }), 1e-6).unwrap();
     let err = linear.set_hertz_from_materials(true).unwrap_err().to_string();
     assert!(err.contains("hertz_from_materials") && err.contains("a Hertz law"), "{err}");
+    let domain = Domain::new(3, [0.0; 3], [0.01; 3], [true; 3]).unwrap();
+    let mut hertz = Simulation::new(domain, AnyNormalModel::Hertz(Hertz { stiffness: 1.0 }), 1e-6).unwrap();
+    hertz.set_hertz_from_materials(true).unwrap();
+    let err = hertz.set_wall_model(Some(AnyNormalModel::LinearSpring(LinearSpring { stiffness: 1e4 }))).unwrap_err().to_string();
+    assert!(err.contains("wall_model") && err.contains("hertz_from_materials"), "{err}");
+    assert_eq!(hertz.largest_pair_hertz_stiffness(), None, "no particles, no contact");
     let domain = Domain::new(2, [0.0; 3], [0.01, 0.01, 0.0], [true, true, false]).unwrap();
     let mut planar = Simulation::new(domain, AnyNormalModel::Hertz(Hertz { stiffness: 1.0 }), 1e-6).unwrap();
     assert!(planar.set_hertz_from_materials(true).unwrap_err().to_string().contains("3D only"));
