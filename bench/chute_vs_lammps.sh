@@ -126,55 +126,32 @@ run_lammps 2
 run_softsphere 2
 
 # ---------------------------------------------------------------------------------------------- 4. report
-"$PY" - "$RUN_DIR" "$STEPS" <<'PYEOF'
-import json, math, os, re, sys
+"$PY" - "$RUN_DIR" "$STEPS" "$REPO/bench" <<'PYEOF'
+import math, os, re, sys
 
 run_dir, steps = sys.argv[1], int(sys.argv[2])
-
-
-def failure(name):
-    path = os.path.join(run_dir, name + ".fail")
-    if os.path.exists(path):
-        with open(path) as f:
-            return f.read().strip() or "failed"
-    return None
+sys.path.insert(0, sys.argv[3])
+from bench_report import failure, lammps_loop, print_ratios, print_timing, softsphere_json
 
 
 def lammps(n):
     name = f"lammps.np{n}"
-    why = failure(name)
+    why = failure(run_dir, name)
     if why:
         return None, why
     text = open(os.path.join(run_dir, name + ".out")).read()
-    loop = re.search(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
+    loop = lammps_loop(text)
     res = re.search(r"RESULT active_atoms (\S+) ke_per_active_atom (\S+) mean_v (\S+) (\S+) (\S+)", text)
     if not loop or not res:
         return None, f"no 'Loop time' or RESULT line in {name}.out"
-    seconds, procs, nsteps, atoms = float(loop[1]), int(loop[2]), int(loop[3]), int(loop[4])
-    return {
-        "atoms": atoms, "steps": nsteps, "wall_seconds": seconds, "ranks": procs,
-        "atom_steps_per_second": atoms * nsteps / seconds,
-        "active_atoms": int(float(res[1])),
-        "kinetic_energy_per_atom": float(res[2]),
-        "mean_velocity": [float(res[3]), float(res[4]), float(res[5])],
-    }, None
+    return {**loop, "active_atoms": int(float(res[1])), "kinetic_energy_per_atom": float(res[2]),
+            "mean_velocity": [float(res[3]), float(res[4]), float(res[5])]}, None
 
 
 def softsphere(n):
-    name = f"softsphere.t{n}"
-    why = failure(name)
+    data, why = softsphere_json(run_dir, f"softsphere.t{n}")
     if why:
         return None, why
-    text = open(os.path.join(run_dir, name + ".json")).read().strip()
-    data = None
-    for candidate in [text] + [line for line in reversed(text.splitlines()) if line.strip().startswith("{")]:
-        try:
-            data = json.loads(candidate)
-            break
-        except ValueError:
-            pass
-    if not isinstance(data, dict):
-        return None, f"stdout of softsphere is not one JSON object: {text[:200]!r}"
     try:
         out = {
             "atoms": int(data["atoms"]), "steps": int(data["steps"]),
@@ -184,7 +161,7 @@ def softsphere(n):
             "mean_velocity": [float(v) for v in data["mean_velocity"]],
         }
     except (KeyError, TypeError, ValueError) as e:
-        return None, f"softsphere's JSON lacks or mistypes a field ({e!r}): {text[:200]!r}"
+        return None, f"softsphere's JSON lacks or mistypes a field ({e!r})"
     if len(out["mean_velocity"]) != 3:
         return None, "softsphere's mean_velocity is not 3 numbers"
     return out, None
@@ -251,24 +228,9 @@ for n, (s, l) in ((1, (S1, L1)), (2, (S2, L2))):
             print(f"warning: softsphere counts {s['atoms']} atoms, LAMMPS {l['atoms']}")
 
 print()
-print(f"Timing ({steps} steps; load average before the runs: {os.environ.get('LOAD_BEFORE', '?')}, on {os.cpu_count()} CPUs)")
-print("{:<22} {:>8} {:>7} {:>10} {:>18}".format("run", "atoms", "steps", "seconds", "Matom-steps/s"))
-for (code, n), (res, why) in runs.items():
-    label = f"LAMMPS {n} rank{'s' if n > 1 else ''}" if code == "lammps" else f"softsphere {n} thread{'s' if n > 1 else ''}"
-    if res is None:
-        print(f"{label:<22} {'failed':>8}")
-    else:
-        print("{:<22} {:>8} {:>7} {:>10.3f} {:>18.3f}".format(
-            label, res["atoms"], res["steps"], res["wall_seconds"], res["atom_steps_per_second"] / 1e6))
-print(f"(run directory with inputs, logs and outputs: {run_dir})")
-print()
-
+print_timing([(f"LAMMPS {n} rank{'s' if n > 1 else ''}" if code == "lammps" else f"softsphere {n} thread{'s' if n > 1 else ''}", res)
+              for (code, n), (res, _) in runs.items()], steps, run_dir)
 ok = all(res is not None for res, _ in runs.values())
-for n, word in ((1, "core"), (2, "cores")):
-    s, l = runs[("softsphere", n)][0], runs[("lammps", n)][0]
-    a = "failed" if s is None else f"{s['atom_steps_per_second'] / 1e6:.2f}"
-    b = "failed" if l is None else f"{l['atom_steps_per_second'] / 1e6:.2f}"
-    r = "n/a" if s is None or l is None else f"{s['atom_steps_per_second'] / l['atom_steps_per_second']:.2f}"
-    print(f"{n} {word}: softsphere {a}, LAMMPS {b} Matom-steps/s, ratio {r}")
+print_ratios([(n, runs[("softsphere", n)][0], runs[("lammps", n)][0]) for n in (1, 2)])
 sys.exit(0 if ok else 1)
 PYEOF

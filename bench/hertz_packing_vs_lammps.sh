@@ -187,49 +187,30 @@ run_lammps np2 2 data.hertz_packing "$STEPS"
 run_softsphere t2 2 data.hertz_packing "$STEPS"
 
 # ---------------------------------------------------------------------------------------------- 5. report
-"$PY" - "$RUN_DIR" "$STEPS" "$CHECK_STEPS" "$IMPACT_STEPS" <<'PYEOF'
+"$PY" - "$RUN_DIR" "$STEPS" "$CHECK_STEPS" "$IMPACT_STEPS" "$REPO/bench" <<'PYEOF'
 import json, math, os, re, sys
 
 run_dir, steps, check_steps, impact_steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-
-
-def failure(name):
-    path = os.path.join(run_dir, name + ".fail")
-    if os.path.exists(path):
-        with open(path) as f:
-            return f.read().strip() or "failed"
-    return None
+sys.path.insert(0, sys.argv[5])
+from bench_report import failure, lammps_loop, print_ratios, print_timing, softsphere_json
 
 
 def lammps(name):
-    why = failure(f"lammps.{name}")
+    why = failure(run_dir, f"lammps.{name}")
     if why:
         return None, why
     text = open(os.path.join(run_dir, f"lammps.{name}.out")).read()
-    loop = re.search(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
+    loop = lammps_loop(text)
     res = re.search(r"RESULT atoms (\S+) ke (\S+) erot (\S+)", text)
     if not loop or not res:
         return None, f"no 'Loop time' or RESULT line in lammps.{name}.out"
-    seconds, procs, nsteps, atoms = float(loop[1]), int(loop[2]), int(loop[3]), int(loop[4])
-    return {"atoms": atoms, "steps": nsteps, "wall_seconds": seconds, "ranks": procs,
-            "atom_steps_per_second": atoms * nsteps / seconds if seconds > 0 else math.inf,
-            "ke": float(res[2]), "erot": float(res[3])}, None
+    return {**loop, "ke": float(res[2]), "erot": float(res[3])}, None
 
 
 def softsphere(name):
-    why = failure(f"softsphere.{name}")
+    data, why = softsphere_json(run_dir, f"softsphere.{name}")
     if why:
         return None, why
-    text = open(os.path.join(run_dir, f"softsphere.{name}.json")).read().strip()
-    data = None
-    for candidate in [text] + [line for line in reversed(text.splitlines()) if line.strip().startswith("{")]:
-        try:
-            data = json.loads(candidate)
-            break
-        except ValueError:
-            pass
-    if not isinstance(data, dict):
-        return None, f"stdout of softsphere is not one JSON object: {text[:200]!r}"
     try:
         return {"atoms": int(data["atoms"]), "steps": int(data["steps"]),
                 "wall_seconds": float(data["wall_seconds"]),
@@ -237,7 +218,7 @@ def softsphere(name):
                 "ke": float(data["energy"]["kinetic"]), "erot": float(data["energy"]["rotational"]),
                 "dissipated_tangential": float(data["energy"].get("dissipated_tangential", math.nan))}, None
     except (KeyError, TypeError, ValueError) as e:
-        return None, f"softsphere's JSON lacks or mistypes a field ({e!r}): {text[:200]!r}"
+        return None, f"softsphere's JSON lacks or mistypes a field ({e!r})"
 
 
 def rel(a, b):
@@ -331,24 +312,8 @@ for (code, name), (res, _) in runs.items():
         print(f"warning: {code} '{name}' ran {res['steps']} steps, not {steps}")
 
 print()
-print(f"Timing ({steps} steps; load average before the timed runs: {os.environ.get('LOAD_BEFORE', '?')}, "
-      f"on {os.cpu_count()} CPUs)")
-print("{:<22} {:>8} {:>7} {:>10} {:>18}".format("run", "atoms", "steps", "seconds", "Matom-steps/s"))
-for code, name, label in (("lammps", "np1", "LAMMPS 1 rank"), ("softsphere", "t1", "softsphere 1 thread"),
-                          ("lammps", "np2", "LAMMPS 2 ranks"), ("softsphere", "t2", "softsphere 2 threads")):
-    res = get(code, name)
-    if res is None:
-        print(f"{label:<22} {'failed':>8}")
-    else:
-        print("{:<22} {:>8} {:>7} {:>10.3f} {:>18.3f}".format(
-            label, res["atoms"], res["steps"], res["wall_seconds"], res["atom_steps_per_second"] / 1e6))
-print(f"(run directory with inputs, logs and outputs: {run_dir})")
-print()
-
-for n, word, s, l in ((1, "core", S1, L1), (2, "cores", S2, L2)):
-    a = "failed" if s is None else f"{s['atom_steps_per_second'] / 1e6:.2f}"
-    b = "failed" if l is None else f"{l['atom_steps_per_second'] / 1e6:.2f}"
-    r = "n/a" if s is None or l is None else f"{s['atom_steps_per_second'] / l['atom_steps_per_second']:.2f}"
-    print(f"{n} {word}: softsphere {a}, LAMMPS {b} Matom-steps/s, ratio {r}")
+print_timing([("LAMMPS 1 rank", L1), ("softsphere 1 thread", S1), ("LAMMPS 2 ranks", L2), ("softsphere 2 threads", S2)],
+             steps, run_dir, "the timed runs")
+print_ratios([(1, S1, L1), (2, S2, L2)])
 sys.exit(0 if ok else 1)
 PYEOF
