@@ -104,8 +104,14 @@ pub struct ContactPair {
     pub effective_modulus: f64,
 }
 
-fn harmonic(a: f64, b: f64) -> f64 {
+/// (1/a + 1/b)^-1: the effective value of two bodies' masses, radii or moduli.
+pub(crate) fn harmonic(a: f64, b: f64) -> f64 {
     1.0 / (1.0 / a + 1.0 / b)
+}
+
+/// k_Hz = (4/3) sqrt(R') E', N/m^1.5, from the effective radius (m) and modulus (Pa).
+pub(crate) fn hertz_stiffness(effective_radius: f64, effective_modulus: f64) -> f64 {
+    4.0 / 3.0 * effective_radius.sqrt() * effective_modulus
 }
 
 fn sphere_mass(material: &Material, radius: f64) -> f64 {
@@ -165,7 +171,7 @@ impl ContactPair {
 
     /// k_Hz = (4/3) sqrt(R') E', N/m^1.5.
     pub fn hertz_stiffness(&self) -> f64 {
-        4.0 / 3.0 * self.effective_radius.sqrt() * self.effective_modulus
+        hertz_stiffness(self.effective_radius, self.effective_modulus)
     }
 }
 

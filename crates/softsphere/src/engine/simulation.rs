@@ -14,7 +14,7 @@ use super::vec3::*;
 use super::walls::Wall;
 use crate::contact::{AnyNormalModel, ModelVisitor, NormalModel};
 use crate::error::{self, ParamError, Result};
-use crate::material::Material;
+use crate::material::{harmonic, hertz_stiffness, Material};
 
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq)]
@@ -298,14 +298,14 @@ impl Simulation {
         }
         let mut radii = self.particles.radius.clone();
         radii.sort_by(|a, b| b.total_cmp(a));
-        let r_pair = if radii.len() > 1 { radii[0] * radii[1] / (radii[0] + radii[1]) } else { 0.0 };
+        let r_pair = if radii.len() > 1 { harmonic(radii[0], radii[1]) } else { 0.0 };
         let mut moduli: Vec<f64> = self.particles.material.iter().map(|&m| self.materials[m as usize].plane_strain_modulus()).collect();
         moduli.sort_by(|a, b| b.total_cmp(a));
         let e_pair = if moduli.len() > 1 { harmonic(moduli[0], moduli[1]) } else { 0.5 * moduli[0] };
-        let mut k = 4.0 / 3.0 * e_pair * r_pair.sqrt();
+        let mut k = hertz_stiffness(r_pair, e_pair);
         for w in &self.walls {
             let e_wall = w.material.map_or(moduli[0], |m| harmonic(moduli[0], self.materials[m as usize].plane_strain_modulus()));
-            k = k.max(4.0 / 3.0 * e_wall * radii[0].sqrt());
+            k = k.max(hertz_stiffness(radii[0], e_wall));
         }
         // One particle and no wall: no contact can form.
         (k > 0.0).then_some(k)
@@ -1032,10 +1032,6 @@ impl ModelVisitor for HasHertzStiffness {
     }
 }
 
-fn harmonic(a: f64, b: f64) -> f64 {
-    a * b / (a + b)
-}
-
 /// Effective moduli E' of every pair of materials, Pa (row-major), for per-pair Hertz stiffness.
 struct ModulusTable {
     count: usize,
@@ -1054,8 +1050,7 @@ impl ModulusTable {
         match table {
             Some(t) => {
                 let e = t.pair[p.material[i] as usize * t.count + p.material[j] as usize];
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let k = 4.0 / 3.0 * e * (ri * rj / (ri + rj)).sqrt();
+                let k = hertz_stiffness(harmonic(p.radius[i], p.radius[j]), e);
                 model.with_hertz_stiffness(k).unwrap_or_else(|| model.clone())
             }
             None => model.clone(),
@@ -1293,7 +1288,7 @@ impl ModelVisitor for WallLoop<'_> {
             }
             let e_p = materials[p.material[k] as usize].plane_strain_modulus();
             let e = wall_material.map_or(e_p, |m| harmonic(e_p, materials[m as usize].plane_strain_modulus()));
-            model.with_hertz_stiffness(4.0 / 3.0 * e * p.radius[k].sqrt()).unwrap_or_else(|| model.clone())
+            model.with_hertz_stiffness(hertz_stiffness(p.radius[k], e)).unwrap_or_else(|| model.clone())
         };
         for wall in sim.walls.iter_mut() {
             let mut total = [0.0; 3];
