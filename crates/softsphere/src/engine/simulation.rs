@@ -1089,7 +1089,7 @@ impl ModelVisitor for PairLoop<'_> {
         let domain = &sim.domain;
         let tangential = sim.tangential.as_ref();
         let dt = sim.time_step;
-        // Chunks of rows with about equal work; each writes its own force buffer. A touching pair costs about ten
+        // Chunks of rows with about equal work, one per thread. A touching pair costs about ten
         // times a listed one that does not touch (whose distance is all we compute), and contacts crowd where the
         // packing is dense (the bottom of a chute), so equal numbers of pairs would not balance the threads. The
         // chunks are chosen once per neighbour list, from the contacts it starts with (a function of the state, so
@@ -1125,24 +1125,6 @@ impl ModelVisitor for PairLoop<'_> {
             ns.thread_bounds = bounds;
         }
         let bounds = ns.thread_bounds.clone();
-        // Each chunk adds into its own rows of the accumulated force and into its spill for partners beyond them.
-        let mut spill = std::mem::take(&mut sim.spill);
-        spill.resize_with(bounds.len() - 1, Default::default);
-        let mut sums: Vec<Accumulator> = Vec::new();
-        {
-            let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
-            for ((w, s), &reach) in bounds.windows(2).zip(spill.iter_mut()).zip(&ns.thread_spill) {
-                let (force, tf) = std::mem::take(&mut rest_f).split_at_mut(w[1] - w[0]);
-                let (torque, tt) = std::mem::take(&mut rest_t).split_at_mut(w[1] - w[0]);
-                rest_f = tf;
-                rest_t = tt;
-                s.0.clear();
-                s.0.resize(reach, [0.0; 3]);
-                s.1.clear();
-                s.1.resize(reach, [0.0; 3]);
-                sums.push(Accumulator { first: w[0], end: w[1], force, torque, spill_force: &mut s.0, spill_torque: &mut s.1 });
-            }
-        }
         // The histories are stored densely, in slot order, for the touching slots only, one run per chunk: each
         // chunk streams through its run and writes the new one to its own buffer, which then becomes the run.
         let chunks = bounds.len() - 1;
@@ -1158,19 +1140,29 @@ impl ModelVisitor for PairLoop<'_> {
                 })
                 .collect();
         }
+        // Each chunk gets its slots' active flags, its run of histories and a buffer for the new run, and adds forces
+        // into its own rows of the accumulated arrays and into its spill for partners beyond them.
         let mut outputs = std::mem::take(&mut sim.contact_scratch);
         outputs.resize_with(chunks, Vec::new);
+        let mut spill = std::mem::take(&mut sim.spill);
+        spill.resize_with(chunks, Default::default);
         let mut pieces: Vec<(usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)> = Vec::new();
-        let mut sums = sums.into_iter();
         let mut rest_active: &mut [bool] = &mut ns.active;
+        let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
         let mut offset = 0usize;
-        for ((w, out), old) in bounds.windows(2).zip(outputs.iter_mut()).zip(&ns.contacts) {
+        for ((((w, out), old), s), &reach) in bounds.windows(2).zip(outputs.iter_mut()).zip(&ns.contacts).zip(spill.iter_mut()).zip(&ns.thread_spill) {
             let (lo, hi) = (ns.start[w[0]] as usize, ns.start[w[1]] as usize);
-            let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
             debug_assert_eq!(lo, offset);
-            pieces.push((w[0], w[1], head_a, &old[..], out, sums.next().expect("one per chunk")));
-            rest_active = tail_a;
-            offset = hi;
+            let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
+            let (force, tail_f) = std::mem::take(&mut rest_f).split_at_mut(w[1] - w[0]);
+            let (torque, tail_t) = std::mem::take(&mut rest_t).split_at_mut(w[1] - w[0]);
+            (rest_active, rest_f, rest_t, offset) = (tail_a, tail_f, tail_t, hi);
+            s.0.clear();
+            s.0.resize(reach, [0.0; 3]);
+            s.1.clear();
+            s.1.resize(reach, [0.0; 3]);
+            let sum = Accumulator { first: w[0], end: w[1], force, torque, spill_force: &mut s.0, spill_torque: &mut s.1 };
+            pieces.push((w[0], w[1], head_a, &old[..], out, sum));
         }
         let start = &ns.start;
         let partner = &ns.partner;
