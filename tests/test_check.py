@@ -388,7 +388,10 @@ def test_2d_shear_example_uses_henderson_and_the_per_depth_stiffness():
     assert report["detachment"].details["g0"] == pytest.approx((1 - 7 * phi / 16) / (1 - phi) ** 2, rel=1e-12)
     item = report["shear_stiffness"]
     assert item.value == pytest.approx(1e6 / (2500 * 2e-3**2 * 50**2), rel=1e-3)  # k/(rho d^2 gamma^2 t) = 4e4
-    assert item.status == "pass" and item.threshold == pytest.approx(1e4)  # above the study's minimum, as it says
+    # the study's envelope at this solid fraction: log-interpolated between k* = 1e4 (0.3) and 1e5 (0.5)
+    phi = item.details["solid_fraction_2d_equivalent"]
+    assert 0.3 < phi < 0.5
+    assert item.status == "pass" and item.threshold == pytest.approx(10 ** (4 + (phi - 0.3) / 0.2), rel=1e-9)
 
 
 def test_fresh_study_results_replace_the_built_in_tables(tmp_path):

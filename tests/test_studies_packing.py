@@ -82,13 +82,16 @@ def test_shear_stress_soft_springs_ketterhagen_trends(tmp_path):
     r = run_study("shear_stress", tmp_path, size="test")
     _files_written(r)
     s = r.summary
-    lo = s["solid_fraction"].index(0.2)
+    lo = s["solid_fraction"].index(0.1)
     hi = s["solid_fraction"].index(0.8)
     # near jamming soft springs lower both stresses, by far (k* = 10 vs 1e4)
     assert s["softest_shear_ratio"][hi] < 0.2 and s["softest_normal_ratio"][hi] < 0.2
-    # dilute: the soft spring's long contacts raise the shear stress (several-fold; its error is large, the
-    # dilute soft flow fluctuates strongly, but over seeds the ratio came out 2.8 to 13)
+    # dilute, k* = 10: the disks pass through each other (flagged below) and the shear stress runs away several-fold
     assert s["softest_shear_ratio"][lo] > 1.5
+    # dilute, softest run without interpenetration: Ketterhagen's rise is a few per cent to tens of per cent, below
+    # what this size resolves; it must at least not be significantly lower (the check itself asks for ratio > 1)
+    for which in ("shear", "normal"):
+        assert s[f"softest_valid_{which}_ratio"][lo] + 2 * s[f"softest_valid_{which}_ratio_err"][lo] > 1
     # the stress falls monotonically with softness at the dense end
     d = r.data
     dense = sorted((d["stiffness_star"][i], d["shear_stress_star"][i]) for i in range(len(d["stiffness_star"]))
@@ -98,7 +101,17 @@ def test_shear_stress_soft_springs_ketterhagen_trends(tmp_path):
     assert s["k_min_consistent_star"][hi] > s["k_min_consistent_star"][lo]
     assert r.check("e0.5_minimum_stiffness_grows_with_solid_fraction")["passed"]
     assert r.check("e0.5_shear_stress_lower_for_soft_at_phi_0.8")["passed"]
-    assert r.check("e0.5_shear_stress_higher_for_soft_at_phi_0.2")["passed"]
+    # a run is flagged as interpenetrating exactly when some pair's overlap reached half a diameter, and the trend
+    # checks compare the softest run from which on nothing is flagged
+    limit = r.parameters["interpenetration_overlap"]
+    assert [bool(m >= limit) for m in d["max_overlap_over_diameter"]] == list(d["interpenetrating"])
+    assert d["interpenetrating"][_row(d, solid_fraction=0.1, stiffness_star=10.0)]  # k* = 10: disks pass through
+    assert not any(d["interpenetrating"][i] for i in range(len(d["stiffness_star"])) if d["stiffness_star"][i] >= 1e3)
+    for k, f in enumerate(s["solid_fraction"]):
+        rows = [i for i in range(len(d["stiffness_star"])) if d["solid_fraction"][i] == f]
+        tail = [d["stiffness_star"][i] for i in rows if not any(
+            d["interpenetrating"][j] for j in rows if d["stiffness_star"][j] >= d["stiffness_star"][i])]
+        assert s["softest_valid_stiffness_star"][k] == min(tail)
     # the work-based and the sampled shear stress agree at the dense end (well sampled)
     i = _row(d, solid_fraction=0.8, stiffness_star=1e3)
     assert d["shear_stress_star"][i] == pytest.approx(d["shear_stress_sampled_star"][i], rel=0.05)

@@ -87,13 +87,13 @@ DEFAULT_COORDINATION = {3: 6.0, 2: 4.0}
 LENS = {3: (0.75, 2.0), 2: (16.0 / (3.0 * math.sqrt(2.0) * math.pi) / 2.0, 1.5)}
 
 #: Ketterhagen's minimum dimensionless loading stiffness k/(rho d^2 gamma^2 t) against the 2D solid fraction, from
-#: the shear_stress study (size "default": 150 frictionless disks, hysteretic spring, stresses within 2.5 % of the
-#: stiffest run k* = 1e6, "statistically consistent" criterion), per e_N. The check uses the conservative envelope:
+#: the shear_stress study (size "default": 150 frictionless disks, 400 at solid fraction 0.1, hysteretic spring,
+#: stresses within 2.5 % of the stiffest run k* = 1e6, "statistically consistent" criterion), per e_N. The check uses the conservative envelope:
 #: the larger value of the two e_N, made non-decreasing in the solid fraction, interpolated in log k*; clamped to the
 #: end values outside 0.1..0.8 (above 0.8: "at least").
 SHEAR_STRESS_MINIMUM = {
     "solid_fraction": [0.1, 0.3, 0.5, 0.7, 0.8],
-    "k_min_star": {0.5: [1e2, 1e3, 1e3, 1e5, 1e6], 0.9: [1e2, 1e4, 1e4, 1e5, 1e5]},
+    "k_min_star": {0.5: [1e3, 1e3, 1e3, 1e5, 1e5], 0.9: [1e3, 1e4, 1e5, 1e5, 1e5]},
     "source": "softsphere.studies.shear_stress, size 'default' (built-in table)",
 }
 
@@ -123,7 +123,7 @@ DETACHMENT_COLUMN = {
 #: solid fraction, a rough transfer)
 SHEAR_TEMPERATURE = {
     "solid_fraction": [0.1, 0.3, 0.5, 0.7, 0.8],
-    "temperature_star": {0.5: [2.91, 0.997, 0.316, 0.527, 1.23], 0.9: [21.7, 4.27, 2.3, 2.0, 2.67]},
+    "temperature_star": {0.5: [6.14, 0.997, 0.316, 0.527, 1.23], 0.9: [39.1, 4.27, 2.3, 2.0, 2.67]},
     "source": "softsphere.studies.shear_stress, size 'default', stiffest runs (built-in table)",
 }
 

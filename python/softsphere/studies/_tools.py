@@ -179,7 +179,8 @@ def sheared_run(dim: int, positions, radii, lengths, density: float, model, shea
     ``warm_strain`` (discarded transient) and ``measure_strain`` with ``samples`` observations. Time step: the
     Simulation's automatic T/50 of the stiffest (smallest-mass) pair. The mean shear stress is the exact time
     average from the shear work W of the Lees-Edwards boundary, tau = dW / (shear_rate V dt) (every step counts);
-    normal stresses, coordination and overlaps are averages over the samples. Stresses in Pa (2D: per 1 m of
+    normal stresses, coordination and mean overlaps are averages over the samples, the largest overlap is the
+    largest seen in any sample. Stresses in Pa (2D: per 1 m of
     disk thickness, i.e. the 2D stress in N/m per unit depth). Errors: block standard errors (8 blocks)."""
     rng = np.random.default_rng(seed)
     d = 2.0 * float(np.mean(radii))
@@ -202,7 +203,7 @@ def sheared_run(dim: int, positions, radii, lengths, density: float, model, shea
     o = sim.observe()
     w0, time0 = o["boundary_work"], o["time"]
     volume = float(np.prod(lengths))
-    tau_s, sxx, syy, szz, coord, overlap, kin = [], [], [], [], [], [], []
+    tau_s, sxx, syy, szz, coord, overlap, largest, kin = [], [], [], [], [], [], [], []
     done = 0
     while done < measure_steps:
         step = min(chunk, measure_steps - done)
@@ -217,6 +218,7 @@ def sheared_run(dim: int, positions, radii, lengths, density: float, model, shea
         szz.append(s[2, 2] if dim == 3 else 0.0)
         coord.append(o["coordination"])
         overlap.append(o["mean_overlap_over_diameter"])
+        largest.append(o["max_overlap_over_diameter"])
         vel = sim.velocities
         vel[:, 0] -= shear_rate * (sim.positions[:, 1] - 0.5 * lengths[1])  # fluctuation about the mean flow
         kin.append(float(np.mean(np.einsum("ij,ij->i", vel, vel))) / dim)
@@ -235,6 +237,7 @@ def sheared_run(dim: int, positions, radii, lengths, density: float, model, shea
         "pressure_Pa": float(np.mean(np.add(np.add(sxx, syy), szz)) / dim),
         "coordination": float(np.mean(coord)),
         "mean_overlap_over_diameter": float(np.mean(overlap)),
+        "max_overlap_over_diameter": float(np.max(largest)),
         "granular_temperature_m2_s2": float(np.mean(kin)),
         "time_step_s": float(dt),
         "contact_duration_s": float(sim.contact_duration()),

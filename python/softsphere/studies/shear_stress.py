@@ -28,9 +28,21 @@ its combined standard error (statistically consistent with the tolerance), and f
 run has a standard error above half the tolerance as not resolved. The trend check uses the consistent value and
 says so; both are plotted.
 
+Interpenetration: with k* of order 10-100 the disks of a dilute flow hit each other so hard that a pair's
+overlap reaches a good part of a diameter (at k* = 10 the centres nearly meet) and the flow runs away: granular
+temperature and shear stress grow tens to thousands of times (400 disks, e_N = 0.9, nu = 0.1, k* = 100:
+T* = 4e4 against 37 for the stiff run). That is no longer a soft-sphere flow whose overlaps are small errors, so a
+run is flagged ``interpenetrating`` when its largest sampled overlap reaches ``interpenetration_overlap`` (0.5 d:
+some centres closer than a radius) and the trend checks compare the softest run from which on no stiffer run is
+flagged (``softest_valid_*``) with the stiffest. Without that rule the dilute "softer raises the stresses" checks
+read the runaway (or, at e_N = 0.9, its collapse of the normal stress at k* = 10) instead of Ketterhagen's trend.
+In the valid range the dilute rise is small: at nu = 0.1 the softest valid run is 0-12 % above the stiffest
+(default size, within two standard errors), while by nu = 0.2 softer springs already lower both stresses.
+
 Cost: the time step is T/50 with T = pi sqrt(m'/k) (dt gamma ~ 0.04 / sqrt(k*)), so a run costs ~ 25 sqrt(k*) steps
 per unit strain: the stiffest k* dominates (k* = 1e6: 2.5e4 steps per strain). Wall times on one core: "test"
-about 5 s, "default" about 1 minute (k* = 1e6 runs take 3-6 s each), "full" about half a day.
+about 5 s, "default" about 2 minutes (k* = 1e6 runs take 3-6 s each, 20-25 s at the dilute end's 400 disks),
+"full" about half a day.
 """
 from __future__ import annotations
 
@@ -44,19 +56,22 @@ from ._tools import particle_mass, periodic_packing, sheared_run
 from ..models import HystereticLinearSpring, LinearDashpot
 
 NAME = "shear_stress"
-VERSION = "1"
+VERSION = "2"
 
 _COMMON = dict(dimension=2, diameter_m=1e-3, density_kg_m3=2500.0, disk_thickness_m=1.0, polydispersity=0.1,
                shear_rate_1_s=100.0, friction=0.0, model="hysteretic", time_step_rule="T/50 (Simulation default)",
-               samples=1000, significance_sigmas=2.0, seed=11)
+               samples=1000, significance_sigmas=2.0, interpenetration_overlap=0.5, seed=11)
 
 SIZE_PARAMS = {
     # the test's statistics (N = 100, 12 strains) resolve about 5 %: it asserts the trend with a 10 % band
-    "test": dict(restitutions=[0.5], solid_fractions=[0.2, 0.8], stiffnesses=[1e1, 1e2, 1e3, 1e4],
+    "test": dict(restitutions=[0.5], solid_fractions=[0.1, 0.8], stiffnesses=[1e1, 1e2, 1e3, 1e4],
                  particles=200, warm_strain=3.0, measure_strain=20.0, tolerance=0.025),
+    # the dilute end fluctuates most (clusters, T* ~ 20 at e_N = 0.9): its runs get more disks and strain, so that
+    # the softest-vs-stiffest ratios there resolve about 10 % instead of 30 %
     "default": dict(restitutions=[0.5, 0.9], solid_fractions=[0.1, 0.3, 0.5, 0.7, 0.8],
                     stiffnesses=[1e1, 1e2, 1e3, 1e4, 1e5, 1e6], particles=150, warm_strain=3.0,
-                    measure_strain=15.0, tolerance=0.025),
+                    measure_strain=15.0, tolerance=0.025,
+                    dilute={"solid_fraction": 0.1, "particles": 400, "measure_strain": 60.0}),
     # about 2e11 particle-steps, half a day on one core (k* = 1e7 alone needs 8e4 steps per strain)
     "full": dict(restitutions=[0.5, 0.9], solid_fractions=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8],
                  stiffnesses=[1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7], particles=1000, warm_strain=10.0,
@@ -74,13 +89,24 @@ def _simulate(prm: dict, progress) -> dict:
     scale = rho * d**2 * gamma**2  # Pa
     mass = particle_mass(d, rho, 2)
     jobs = [(e, phi, ks) for e in prm["restitutions"] for phi in prm["solid_fractions"] for ks in prm["stiffnesses"]]
-    split = ProgressSplit(progress, [math.sqrt(ks) + 5 for _, _, ks in jobs])  # cost ~ sqrt(k*)
+    def boost_of(phi):
+        dilute = prm.get("dilute") or {}
+        return dilute if phi <= dilute.get("solid_fraction", -1.0) else {}
+
+    def cost(phi, ks):  # ~ particles x strain x sqrt(k*) (steps per strain ~ sqrt(k*))
+        b = boost_of(phi)
+        return (b.get("particles", prm["particles"]) * b.get("measure_strain", prm["measure_strain"])
+                / (prm["particles"] * prm["measure_strain"]) * (math.sqrt(ks) + 5))
+
+    split = ProgressSplit(progress, [cost(phi, ks) for _, phi, ks in jobs])
     rows = []
     packings = {}
     for index, (e, phi, ks) in enumerate(jobs):
         split.start(index, f"e_N = {e}, solid fraction {phi}, k* = {ks:.3g}")
+        boost = boost_of(phi)
+        particles = boost.get("particles", prm["particles"])
         if phi not in packings:  # one initial packing per solid fraction: every stiffness starts alike
-            packings[phi] = periodic_packing(2, prm["particles"], phi, d, prm["polydispersity"], rho,
+            packings[phi] = periodic_packing(2, particles, phi, d, prm["polydispersity"], rho,
                                              seed=prm["seed"] + int(round(1000 * phi)))
         x, radii, lengths, _ = packings[phi]
         k = ks * scale * t  # N/m for the 1 m thick disk
@@ -90,7 +116,8 @@ def _simulate(prm: dict, progress) -> dict:
             model = LinearDashpot.from_restitution(k, e, mass / 2)
         else:
             raise ValueError(f"invalid model = {prm['model']!r}: must be 'hysteretic' or 'linear_dashpot'")
-        r = sheared_run(2, x, radii, lengths, rho, model, gamma, prm["warm_strain"], prm["measure_strain"],
+        r = sheared_run(2, x, radii, lengths, rho, model, gamma, prm["warm_strain"],
+                        boost.get("measure_strain", prm["measure_strain"]),
                         seed=prm["seed"] + index, samples=prm["samples"], progress=lambda f: split(f, "shearing"))
         rows.append({
             "restitution": e, "solid_fraction": phi, "stiffness_star": ks, "stiffness_N_m": k,
@@ -101,6 +128,8 @@ def _simulate(prm: dict, progress) -> dict:
             "normal_stress_err_star": r["normal_stress_yy_err_Pa"] / scale,
             "pressure_star": r["pressure_Pa"] / scale,
             "coordination": r["coordination"], "mean_overlap_over_diameter": r["mean_overlap_over_diameter"],
+            "max_overlap_over_diameter": r["max_overlap_over_diameter"],
+            "interpenetrating": bool(r["max_overlap_over_diameter"] >= prm["interpenetration_overlap"]),
             "temperature_star": r["granular_temperature_m2_s2"] / (gamma * d) ** 2,
             "contact_duration_times_gamma": r["contact_duration_s"] * gamma,
             "time_step_s": r["time_step_s"], "steps": r["steps"], "wall_s": r["wall_s"],
@@ -132,7 +161,10 @@ def minimum_stiffness(data: dict, tolerance: float, sigmas: float = 2.0) -> dict
     out = {k: [] for k in ("restitution", "solid_fraction", "k_min_star", "k_min_interpolated_star",
                            "k_min_consistent_star", "at_stiffest", "reference_stiffness_star", "reference_rel_err",
                            "resolved", "softest_shear_ratio", "softest_shear_ratio_err", "softest_normal_ratio",
-                           "softest_normal_ratio_err")}
+                           "softest_normal_ratio_err", "softest_valid_stiffness_star", "softest_valid_shear_ratio",
+                           "softest_valid_shear_ratio_err", "softest_valid_normal_ratio",
+                           "softest_valid_normal_ratio_err", "interpenetrating_stiffnesses_star")}
+    through = np.asarray(data.get("interpenetrating", [False] * len(ks)), dtype=bool)
     for ee in sorted(set(e.tolist())):
         for ff in sorted(set(phi.tolist())):
             sel = np.nonzero((e == ee) & (phi == ff))[0]
@@ -166,6 +198,14 @@ def minimum_stiffness(data: dict, tolerance: float, sigmas: float = 2.0) -> dict
             out["softest_shear_ratio_err"].append(float(err_t[0]))
             out["softest_normal_ratio"].append(float(sig[sel[0]] / sig[ref]))
             out["softest_normal_ratio_err"].append(float(err_s[0]))
+            # the softest run from which on no stiffer run lets particles pass through each other
+            valid = _first_of_tail(~through[sel])
+            out["softest_valid_stiffness_star"].append(float(ks[sel][valid]))
+            out["softest_valid_shear_ratio"].append(float(tau[sel[valid]] / tau[ref]))
+            out["softest_valid_shear_ratio_err"].append(float(err_t[valid]))
+            out["softest_valid_normal_ratio"].append(float(sig[sel[valid]] / sig[ref]))
+            out["softest_valid_normal_ratio_err"].append(float(err_s[valid]))
+            out["interpenetrating_stiffnesses_star"].append(" ".join(f"{k:g}" for k in ks[sel][through[sel]]))
     return out
 
 
@@ -175,19 +215,30 @@ def _checks(summary: dict, prm: dict) -> list:
     e = np.asarray(summary["restitution"])
     phi = np.asarray(summary["solid_fraction"])
     lo, hi = phi.min(), phi.max()
-    soft, stiff = min(prm["stiffnesses"]), max(prm["stiffnesses"])
+    stiff = max(prm["stiffnesses"])
+    limit = prm["interpenetration_overlap"]
+
+    def compared(i):
+        soft = summary["softest_valid_stiffness_star"][i]
+        through = summary["interpenetrating_stiffnesses_star"][i]
+        return (f"k* = {soft:.3g} vs {stiff:.3g}" +
+                (f" (softer k* = {through.replace(' ', ', ')} left out: a pair's overlap reached {limit:g} d, the "
+                 "particles pass through each other)" if through else ""))
+
     for ee in sorted(set(e.tolist())):
         i_lo = np.nonzero((e == ee) & (phi == lo))[0][0]
         i_hi = np.nonzero((e == ee) & (phi == hi))[0][0]
         for which in ("shear", "normal"):
-            r_hi, s_hi = summary[f"softest_{which}_ratio"][i_hi], summary[f"softest_{which}_ratio_err"][i_hi]
-            r_lo, s_lo = summary[f"softest_{which}_ratio"][i_lo], summary[f"softest_{which}_ratio_err"][i_lo]
+            r_hi = summary[f"softest_valid_{which}_ratio"][i_hi]
+            s_hi = summary[f"softest_valid_{which}_ratio_err"][i_hi]
+            r_lo = summary[f"softest_valid_{which}_ratio"][i_lo]
+            s_lo = summary[f"softest_valid_{which}_ratio_err"][i_lo]
             checks.append(make_check(
                 f"e{ee}_{which}_stress_lower_for_soft_at_phi_{hi:g}", r_hi, "< 1 (softest / stiffest)", r_hi < 1, ref,
-                1.0, f"k* = {soft:.3g} vs {stiff:.3g}: ratio {r_hi:.3g} +- {s_hi:.2g}"))
+                1.0, f"{compared(i_hi)}: ratio {r_hi:.3g} +- {s_hi:.2g}"))
             checks.append(make_check(
                 f"e{ee}_{which}_stress_higher_for_soft_at_phi_{lo:g}", r_lo, "> 1 (softest / stiffest)", r_lo > 1, ref,
-                1.0, f"k* = {soft:.3g} vs {stiff:.3g}: ratio {r_lo:.3g} +- {s_lo:.2g}"
+                1.0, f"{compared(i_lo)}: ratio {r_lo:.3g} +- {s_lo:.2g}"
                      + ("" if abs(r_lo - 1) > 2 * s_lo else " (within 2 standard errors of 1: not significant)")))
         sel = e == ee
         consistent = np.asarray(summary["k_min_consistent_star"])[sel]
@@ -210,7 +261,13 @@ def _caption(prm: dict, summary: dict) -> str:
     parts = [
         "2D Lees-Edwards shear of frictionless, slightly polydisperse disks (after Ketterhagen et al. 2005), "
         f"{law}: N = {prm['particles']} per run, warm-up {prm['warm_strain']:g} and averaging over "
-        f"{prm['measure_strain']:g} strain units, time step T/50. Stresses sigma* = sigma/(rho d^2 gamma^2) with sigma "
+        f"{prm['measure_strain']:g} strain units"
+        + (f" (solid fractions up to {prm['dilute']['solid_fraction']:g}: N = {prm['dilute']['particles']}, "
+           f"{prm['dilute']['measure_strain']:g} strain units)" if prm.get("dilute") else "")
+        + ", time step T/50. Runs in which a pair's overlap reached "
+        f"{prm['interpenetration_overlap']:g} d (the disks pass through each other: no longer a soft-sphere flow) "
+        "are drawn open and left out of the trend checks, which compare the softest remaining run with the stiffest."
+        " Stresses sigma* = sigma/(rho d^2 gamma^2) with sigma "
         "the engine's stress per unit depth (disks of thickness t = 1 m), stiffness k* = k/(rho d^2 gamma^2 t). "
         "(a, b) Shear stress and normal stress sigma_yy against solid fraction per stiffness, e_N = 0.5 (solid) and "
         "0.9 (dashed); bars: block standard errors. (c) Minimum k* keeping both stresses within "
@@ -247,6 +304,7 @@ def _draw(path, data: dict, summary: dict, prm: dict, caption: str):
     e = np.asarray(data["restitution"])
     phi = np.asarray(data["solid_fraction"])
     ks = np.asarray(data["stiffness_star"])
+    through = np.asarray(data.get("interpenetrating", [False] * len(ks)), dtype=bool)
     grid = sorted(set(ks.tolist()))
     cmap = colormaps["viridis"]
     colour = {k: cmap(i / max(1, len(grid) - 1)) for i, k in enumerate(grid)}
@@ -261,10 +319,12 @@ def _draw(path, data: dict, summary: dict, prm: dict, caption: str):
                 ax.errorbar(phi[sel][order], y[sel][order], yerr=err[sel][order], color=colour[k],
                             ls=style.get(ee, ":"), marker="o", ms=3, capsize=2,
                             label=f"k* = {k:.0e}" if ee == min(e) else None)
+                gone = sel & through
+                ax.plot(phi[gone], y[gone], ls="", marker="o", ms=6, mfc="white", mec=colour[k], zorder=3)
         ax.set_yscale("log")
         ax.set_xlabel("solid fraction  ν  [-]")
         ax.set_ylabel(label)
-    axes[0, 0].set_title("(a) shear stress (solid e_N = 0.5, dashed 0.9)")
+    axes[0, 0].set_title("(a) shear stress (solid e_N = 0.5, dashed 0.9; open: pass through)")
     axes[0, 1].set_title("(b) normal stress")
     axes[0, 0].legend(fontsize=7, ncol=2)
     ax = axes[1, 0]
