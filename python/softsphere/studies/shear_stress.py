@@ -286,14 +286,24 @@ def _caption(prm: dict, summary: dict) -> str:
         vals = ", ".join(f"{a:g}: {b:.2g} / {c:.2g}{'' if r else ' (n.r.)'}" for a, b, c, r in zip(f, ki, kc, rs))
         parts.append(f"e_N = {ee}, k_min* plain / consistent: {vals}.")
     lo, hi = min(summary["solid_fraction"]), max(summary["solid_fraction"])
-    ratio = {(ee, f, w): summary[f"softest_{w}_ratio"][i] for i, (ee, f) in
-             enumerate(zip(summary["restitution"], summary["solid_fraction"])) for w in ("shear", "normal")}
+    rows = list(enumerate(zip(summary["restitution"], summary["solid_fraction"])))
+    valid = {(ee, f, w): (summary[f"softest_valid_{w}_ratio"][i], summary[f"softest_valid_{w}_ratio_err"][i],
+                          summary["softest_valid_stiffness_star"][i]) for i, (ee, f) in rows for w in ("shear", "normal")}
+    softest = {(ee, f, w): summary[f"softest_{w}_ratio"][i] for i, (ee, f) in rows for w in ("shear", "normal")}
     es = sorted(set(e.tolist()))
-    fmt = lambda f, w: ", ".join(f"x{ratio[(ee, f, w)]:.2g} (e_N = {ee})" for ee in es)  # noqa: E731
-    parts.append(f"Softest over stiffest run: at nu = {hi:g} shear stress {fmt(hi, 'shear')}, normal stress "
-                 f"{fmt(hi, 'normal')} (the overlaps shrink the effective particles); at nu = {lo:g} shear stress "
-                 f"{fmt(lo, 'shear')} (contacts last a sizeable part of the free flight), normal stress "
-                 f"{fmt(lo, 'normal')}.")
+
+    def fmt(f, w):
+        return ", ".join(f"x{valid[(ee, f, w)][0]:.2g} +- {valid[(ee, f, w)][1]:.1g} (e_N = {ee}, k* = "
+                         f"{valid[(ee, f, w)][2]:.0e})" for ee in es)
+
+    parts.append(f"Softest run without interpenetration over the stiffest: at nu = {hi:g} shear stress "
+                 f"{fmt(hi, 'shear')}, normal stress {fmt(hi, 'normal')} (the overlaps shrink the effective "
+                 f"particles); at nu = {lo:g} shear stress {fmt(lo, 'shear')}, normal stress {fmt(lo, 'normal')}. "
+                 f"The softest runs themselves (k* = {min(prm['stiffnesses']):.3g}) give at nu = {lo:g} shear stress "
+                 + ", ".join(f"x{softest[(ee, lo, 'shear')]:.2g}" for ee in es) + " and normal stress "
+                 + ", ".join(f"x{softest[(ee, lo, 'normal')]:.2g}" for ee in es)
+                 + " (e_N = " + ", ".join(f"{ee}" for ee in es) + "): the breakdown of an interpenetrating flow, "
+                 "not a soft-spring error.")
     return " ".join(parts)
 
 

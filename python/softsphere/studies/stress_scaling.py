@@ -35,7 +35,7 @@ from ._tools import particle_mass, periodic_packing, sheared_run
 from ..models import LinearDashpot
 
 NAME = "stress_scaling"
-VERSION = "1"
+VERSION = "2"
 
 REGIMES = ("inertial-collisional", "elastic-inertial", "elastic-quasistatic")
 REGIME_COLOURS = {"inertial-collisional": "C0", "elastic-inertial": "C2", "elastic-quasistatic": "C3"}
@@ -89,6 +89,7 @@ def _simulate(prm: dict, progress) -> dict:
             "tau_elastic": r["shear_stress_Pa"] / elastic, "tau_elastic_err": r["shear_stress_err_Pa"] / elastic,
             "normal_stress_inertial": r["normal_stress_yy_Pa"] / inertial,
             "coordination": r["coordination"], "mean_overlap_over_diameter": r["mean_overlap_over_diameter"],
+            "max_overlap_over_diameter": r["max_overlap_over_diameter"],
             "contact_duration_times_gamma": r["contact_duration_s"] * gamma,
             "time_step_s": r["time_step_s"], "steps": r["steps"], "wall_s": r["wall_s"],
         })
