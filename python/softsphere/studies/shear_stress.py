@@ -63,11 +63,11 @@ _COMMON = dict(dimension=2, diameter_m=1e-3, density_kg_m3=2500.0, disk_thicknes
                samples=1000, significance_sigmas=2.0, interpenetration_overlap=0.5, seed=11)
 
 SIZE_PARAMS = {
-    # the test's statistics (N = 100, 12 strains) resolve about 5 %: it asserts the trend with a 10 % band
+    # the test's statistics (N = 200, 20 strains) resolve the dense end to a few per cent, the dilute end to ~20 %
     "test": dict(restitutions=[0.5], solid_fractions=[0.1, 0.8], stiffnesses=[1e1, 1e2, 1e3, 1e4],
                  particles=200, warm_strain=3.0, measure_strain=20.0, tolerance=0.025),
     # the dilute end fluctuates most (clusters, T* ~ 20 at e_N = 0.9): its runs get more disks and strain, so that
-    # the softest-vs-stiffest ratios there resolve about 10 % instead of 30 %
+    # the softest-vs-stiffest ratios there resolve about 15 % instead of 30 %
     "default": dict(restitutions=[0.5, 0.9], solid_fractions=[0.1, 0.3, 0.5, 0.7, 0.8],
                     stiffnesses=[1e1, 1e2, 1e3, 1e4, 1e5, 1e6], particles=150, warm_strain=3.0,
                     measure_strain=15.0, tolerance=0.025,
@@ -89,6 +89,7 @@ def _simulate(prm: dict, progress) -> dict:
     scale = rho * d**2 * gamma**2  # Pa
     mass = particle_mass(d, rho, 2)
     jobs = [(e, phi, ks) for e in prm["restitutions"] for phi in prm["solid_fractions"] for ks in prm["stiffnesses"]]
+
     def boost_of(phi):
         dilute = prm.get("dilute") or {}
         return dilute if phi <= dilute.get("solid_fraction", -1.0) else {}
