@@ -470,21 +470,15 @@ impl Simulation {
 
     fn rebuild_list(&mut self) -> Result<()> {
         let n = self.particles.len();
-        // Active histories by particle ids (oriented from the lower id), taken before indices change.
-        let mut old: Vec<(u32, u32, ContactState)> = Vec::new();
-        let ns = &self.neighbors;
-        if ns.valid || !ns.contacts.is_empty() {
-            let mut history = ns.contacts.iter().flatten();
-            for i in 0..ns.start.len().saturating_sub(1) {
-                for e in ns.start[i] as usize..ns.start[i + 1] as usize {
-                    if ns.active[e] {
-                        let (a, b) = (self.particles.id[i], self.particles.id[ns.partner[e] as usize]);
-                        let c = *history.next().expect("one history per touching slot");
-                        old.push(if a < b { (a, b, c) } else { (b, a, c.reversed()) });
-                    }
-                }
-            }
-        }
+        let grid = CellGrid::new(&self.domain, self.cutoff())?;
+        // The old list and its histories stay as they are until the new list is built; the carry needs only the
+        // ids of the old indices besides. (Copying the histories out first, with their pairs' ids, cost 64 bytes
+        // a contact more at the peak of a rebuild.)
+        let previous = std::mem::take(&mut self.neighbors);
+        let carry = previous.valid || !previous.contacts.is_empty();
+        let old_ids: Vec<u32> = if carry { self.particles.id.clone() } else { Vec::new() };
+        // The force loop's spare history buffers: grown again at the next evaluation, not kept through the peak.
+        self.contact_scratch = Vec::new();
         let mut old_wall: Vec<std::collections::HashMap<u32, ContactState, IdHash>> = self
             .walls
             .iter()
@@ -515,32 +509,59 @@ impl Simulation {
             let lx = self.domain.upper[0] - self.domain.lower[0];
             le.offset -= lx * (le.offset / lx).round();
         }
-        let grid = CellGrid::new(&self.domain, self.cutoff())?;
         let (cells, order) = neighbor::cell_order(&grid, &self.particles.position);
         self.particles.permute(&order);
         let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+        drop((cells, order));
 
         let p = &self.particles;
         let frozen = &p.frozen;
         let exclude = self.exclude_frozen_pairs;
         let list: NeighborList = neighbor::build(&self.domain, &grid, &p.position, &p.radius, self.skin, |i, j| exclude && frozen[i] && frozen[j], self.threads, Some(&sorted_cells));
+        drop(sorted_cells);
         let mut active = vec![false; list.partner.len()];
-        let mut carried: Vec<(u32, ContactState)> = Vec::with_capacity(old.len());
-        if !old.is_empty() {
-            // Each carried contact is found by scanning the short row of its lower new index: no hashing.
+        // Each carried contact: its new slot, its place in the old runs (slot order) and whether the new slot sees
+        // the pair from the other body. Found by scanning the short row of the pair's lower new index: no hashing.
+        let mut carried: Vec<(u32, u32, bool)> = Vec::new();
+        if carry {
             let index = p.index_of_id();
-            for (a, b, c) in old {
-                let (ia, ib) = (index[a as usize] as usize, index[b as usize] as usize);
-                let (lo, hi) = (ia.min(ib), ia.max(ib));
-                let row = list.start[lo] as usize..list.start[lo + 1] as usize;
-                if let Some(e) = row.into_iter().find(|&e| list.partner[e] as usize == hi) {
-                    carried.push((e as u32, if ia < ib { c } else { c.reversed() }));
-                    active[e] = true;
+            let mut place = 0u32;
+            for i in 0..previous.start.len().saturating_sub(1) {
+                for e in previous.start[i] as usize..previous.start[i + 1] as usize {
+                    if !previous.active[e] {
+                        continue;
+                    }
+                    let ia = index[old_ids[i] as usize] as usize;
+                    let ib = index[old_ids[previous.partner[e] as usize] as usize] as usize;
+                    let (lo, hi) = (ia.min(ib), ia.max(ib));
+                    let row = list.start[lo] as usize..list.start[lo + 1] as usize;
+                    if let Some(slot) = row.into_iter().find(|&s| list.partner[s] as usize == hi) {
+                        carried.push((slot as u32, place, ia > ib));
+                        active[slot] = true;
+                    }
+                    place += 1;
                 }
             }
+            debug_assert_eq!(place as usize, previous.contacts.iter().map(Vec::len).sum::<usize>(), "one history per touching slot");
         }
-        carried.sort_unstable_by_key(|&(e, _)| e);
-        let contacts: Vec<ContactState> = carried.into_iter().map(|(_, c)| c).collect();
+        drop(old_ids);
+        carried.sort_unstable_by_key(|&(slot, _, _)| slot);
+        // Where each old run starts in slot order.
+        let mut run_start = Vec::with_capacity(previous.contacts.len() + 1);
+        run_start.push(0usize);
+        for run in &previous.contacts {
+            run_start.push(run_start.last().unwrap() + run.len());
+        }
+        let contacts: Vec<ContactState> = carried
+            .iter()
+            .map(|&(_, place, flip)| {
+                let place = place as usize;
+                let r = run_start.partition_point(|&s| s <= place) - 1;
+                let c = previous.contacts[r][place - run_start[r]];
+                if flip { c.reversed() } else { c }
+            })
+            .collect();
+        drop((carried, previous));
         for (w, wall) in self.walls.iter_mut().enumerate() {
             wall.candidates.clear();
             wall.contacts.clear();
@@ -1125,23 +1146,47 @@ impl ModelVisitor for PairLoop<'_> {
             ns.thread_bounds = bounds;
         }
         let bounds = ns.thread_bounds.clone();
-        // The histories are stored densely, in slot order, for the touching slots only, one run per chunk: each
-        // chunk streams through its run and writes the new one to its own buffer, which then becomes the run.
+        // The histories are stored densely, in slot order, for the touching slots only: each chunk streams through
+        // its consecutive piece of them and writes its new run to its own buffer; the new runs, one per chunk, are
+        // the next store. After a rebuild (one run) or with a new split, a chunk's piece is found by counting the
+        // touching slots before it; only where a piece would straddle two runs are the runs joined first.
         let chunks = bounds.len() - 1;
-        if resplit || ns.contacts.len() != chunks {
-            let all: Vec<ContactState> = std::mem::take(&mut ns.contacts).into_iter().flatten().collect();
-            let mut all = all.into_iter();
-            ns.contacts = bounds
-                .windows(2)
-                .map(|w| {
-                    let slots = ns.start[w[0]] as usize..ns.start[w[1]] as usize;
-                    let touching = ns.active[slots].iter().filter(|&&a| a).count();
-                    all.by_ref().take(touching).collect()
-                })
-                .collect();
-        }
-        // Each chunk gets its slots' active flags, its run of histories and a buffer for the new run, and adds forces
-        // into its own rows of the accumulated arrays and into its spill for partners beyond them.
+        let runs_match = !resplit && ns.contacts.len() == chunks;
+        let pieces_of_runs: Vec<(usize, usize, usize)> = if runs_match {
+            ns.contacts.iter().enumerate().map(|(r, run)| (r, 0, run.len())).collect()
+        } else {
+            let mut run_start = vec![0usize];
+            for run in &ns.contacts {
+                run_start.push(run_start.last().unwrap() + run.len());
+            }
+            let mut first = 0usize;
+            let mut found = Vec::with_capacity(chunks);
+            for w in bounds.windows(2) {
+                let slots = ns.start[w[0]] as usize..ns.start[w[1]] as usize;
+                let touching = ns.active[slots].iter().filter(|&&a| a).count();
+                let r = run_start.partition_point(|&s| s <= first).saturating_sub(1).min(ns.contacts.len().saturating_sub(1));
+                let lo = first - run_start.get(r).copied().unwrap_or(0);
+                found.push((r, lo, lo + touching));
+                first += touching;
+            }
+            if found.iter().any(|&(r, _, hi)| hi > ns.contacts.get(r).map_or(0, Vec::len)) {
+                let total = ns.contacts.iter().map(Vec::len).sum();
+                let mut joined = Vec::with_capacity(total);
+                for run in std::mem::take(&mut ns.contacts) {
+                    joined.extend(run);
+                }
+                ns.contacts = vec![joined];
+                let mut first = 0usize;
+                for f in found.iter_mut() {
+                    let touching = f.2 - f.1;
+                    *f = (0, first, first + touching);
+                    first += touching;
+                }
+            }
+            found
+        };
+        // Each chunk gets its slots' active flags, its piece of the histories and a buffer for the new run, and adds
+        // forces into its own rows of the accumulated arrays and into its spill for partners beyond them.
         let mut outputs = std::mem::take(&mut sim.contact_scratch);
         outputs.resize_with(chunks, Vec::new);
         let mut spill = std::mem::take(&mut sim.spill);
@@ -1150,7 +1195,9 @@ impl ModelVisitor for PairLoop<'_> {
         let mut rest_active: &mut [bool] = &mut ns.active;
         let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
         let mut offset = 0usize;
-        for ((((w, out), old), s), &reach) in bounds.windows(2).zip(outputs.iter_mut()).zip(&ns.contacts).zip(spill.iter_mut()).zip(&ns.thread_spill) {
+        let store = &ns.contacts;
+        let empty: &[ContactState] = &[];
+        for ((((w, out), &(r, a, b)), s), &reach) in bounds.windows(2).zip(outputs.iter_mut()).zip(&pieces_of_runs).zip(spill.iter_mut()).zip(&ns.thread_spill) {
             let (lo, hi) = (ns.start[w[0]] as usize, ns.start[w[1]] as usize);
             debug_assert_eq!(lo, offset);
             let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
@@ -1162,7 +1209,8 @@ impl ModelVisitor for PairLoop<'_> {
             s.1.clear();
             s.1.resize(reach, [0.0; 3]);
             let sum = Accumulator { first: w[0], end: w[1], force, torque, spill_force: &mut s.0, spill_torque: &mut s.1 };
-            pieces.push((w[0], w[1], head_a, &old[..], out, sum));
+            let old = if a == b { empty } else { &store[r][a..b] };
+            pieces.push((w[0], w[1], head_a, old, out, sum));
         }
         let start = &ns.start;
         let partner = &ns.partner;
@@ -1186,6 +1234,8 @@ impl ModelVisitor for PairLoop<'_> {
             // there on every push would bounce that line between the threads.
             let mut kept = std::mem::take(out);
             kept.clear();
+            // About as many contacts as before: room for a few more without doubling the buffer.
+            kept.reserve(old.len() + old.len() / 16 + 64);
             let mut old = old.iter();
             for i in i0..i1 {
                 let (xi, ri) = (p.position[i], p.radius[i]);
@@ -1227,11 +1277,8 @@ impl ModelVisitor for PairLoop<'_> {
             }
         }
         sim.spill = spill;
-        // Each chunk's new run becomes its store, the old run its next buffer.
-        for (run, out) in sim.neighbors.contacts.iter_mut().zip(outputs.iter_mut()) {
-            std::mem::swap(run, out);
-        }
-        sim.contact_scratch = outputs;
+        // The new runs are the store; the old runs are the next evaluation's buffers.
+        sim.contact_scratch = std::mem::replace(&mut sim.neighbors.contacts, outputs);
         let mut stats = ContactStats::default();
         let mut virial: Vec<[f64; 9]> = Vec::new();
         for (st, v) in parts {
