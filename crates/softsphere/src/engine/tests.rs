@@ -325,6 +325,63 @@ fn restart_continues_bit_for_bit() {
     assert_eq!(a.ledger, b.ledger);
 }
 
+#[test]
+fn threaded_force_loop_tracks_one_thread_through_rebuilds_and_thread_changes() {
+    // A dense frictional gas (many lasting contacts, several rebuilds): threads only reorder the sums, so two and
+    // three threads, and a change of thread count mid-run (histories re-cut between chunks), stay on the one-thread
+    // trajectory to rounding over a short run, and each carries exactly the one-thread contact set.
+    let model: AnyNormalModel = HystereticLinearSpring { k_load: 2e5, k_unload: 5e5 }.into();
+    // A pressed simple-cubic lattice (every neighbour touching), shaken by random velocities, fully periodic.
+    let (r, side) = (1e-3, 7usize);
+    let spacing = 2.0 * r * 0.998;
+    let edge = side as f64 * spacing;
+    let mut rng = generate::Rng::new(21);
+    let mut x = Vec::new();
+    let mut v = Vec::new();
+    for k in 0..side {
+        for j in 0..side {
+            for i in 0..side {
+                let jitter = |rng: &mut generate::Rng| 1e-3 * r * (rng.uniform() - 0.5);
+                x.push([(i as f64 + 0.5) * spacing + jitter(&mut rng), (j as f64 + 0.5) * spacing + jitter(&mut rng), (k as f64 + 0.5) * spacing + jitter(&mut rng)]);
+                v.push([rng.normal(), rng.normal(), rng.normal()]);
+            }
+        }
+    }
+    let n = x.len();
+    let make = || {
+        let domain = Domain::new(3, [0.0; 3], [edge; 3], [true, true, true]).unwrap();
+        let mut s = Simulation::new(domain, model.clone(), 1.0).unwrap();
+        s.add_particles(&x, &vec![r; n], glass(), Some(&v), None, true).unwrap();
+        s.set_skin(0.05 * r).unwrap();
+        s.set_tangential(Some(Tangential { stiffness: 1e5, friction: 0.4, damping: 0.0, damping_per_mass: 5.0 })).unwrap();
+        s.set_time_step(contact_time(&s, 4.0) / 50.0).unwrap();
+        s
+    };
+    let mut one = make();
+    one.run(600, 0, |_| true).unwrap();
+    assert!(one.rebuilds >= 3, "only {} rebuilds", one.rebuilds);
+    let contacts = |s: &Simulation| s.neighbors.active.iter().filter(|&&a| a).count();
+    assert!(contacts(&one) > 100, "only {} contacts", contacts(&one));
+    for plan in [vec![(2usize, 600u64)], vec![(3, 600)], vec![(2, 250), (3, 200), (1, 150)]] {
+        let mut many = make();
+        for &(threads, steps) in &plan {
+            many.threads = threads;
+            many.run(steps, 0, |_| true).unwrap();
+        }
+        assert_eq!(many.rebuilds, one.rebuilds, "{plan:?}");
+        assert_eq!(contacts(&many), contacts(&one), "{plan:?}");
+        let index = many.particles.index_of_id();
+        let reference = one.particles.index_of_id();
+        for id in 0..n {
+            let (a, b) = (many.particles.position[index[id] as usize], one.particles.position[reference[id] as usize]);
+            for k in 0..3 {
+                assert!((a[k] - b[k]).abs() < 1e-12, "{plan:?}: particle {id} axis {k}: {} vs {}", a[k], b[k]);
+            }
+        }
+        let stored: usize = many.neighbors.contacts.iter().map(Vec::len).sum();
+        assert_eq!(stored, contacts(&many), "{plan:?}: one history per touching slot");
+    }
+}
 
 #[test]
 fn a_run_that_blows_up_stops_naming_step_and_particle() {
