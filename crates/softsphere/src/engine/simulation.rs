@@ -154,8 +154,6 @@ pub struct Simulation {
     /// Per chunk of rows, force and torque on partners beyond its own rows (added after the parallel loop).
     #[serde(skip)]
     spill: Vec<(Vec<Vec3>, Vec<Vec3>)>,
-    #[serde(skip)]
-    predicted_from: Vec<(Vec3, Vec3)>,
     /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
     #[serde(skip)]
     contact_scratch: Vec<Vec<ContactState>>,
@@ -206,7 +204,6 @@ impl Simulation {
             timings: PhaseTimes::default(),
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
-            predicted_from: Vec::new(),
             contact_scratch: Vec::new(),
             particle_virial: Vec::new(),
         })
@@ -788,26 +785,25 @@ impl Simulation {
             }
             if self.predict_velocities {
                 // Velocity-dependent laws see the end-of-step velocity predicted with the old forces.
-                let mut old = std::mem::take(&mut self.predicted_from);
+                // The kick's forces: the contact forces (and gravity) the evaluation below replaces. It swaps them
+                // into the accumulation buffer, where the correction reads them back, the same sums bit for bit.
                 let p = &mut self.particles;
-                old.clear();
                 let g = self.gravity;
-                old.extend(p.contact_force.iter().zip(&p.contact_torque).zip(&p.mass).map(|((f, t), m)| (add(*f, scale(g, *m)), *t)));
                 for k in 0..n {
                     if !p.frozen[k] {
-                        add_assign(&mut p.velocity[k], scale(old[k].0, half * p.inv_mass[k]));
-                        add_assign(&mut p.angular_velocity[k], scale(old[k].1, half * p.inv_inertia[k]));
+                        add_assign(&mut p.velocity[k], scale(add(p.contact_force[k], scale(g, p.mass[k])), half * p.inv_mass[k]));
+                        add_assign(&mut p.angular_velocity[k], scale(p.contact_torque[k], half * p.inv_inertia[k]));
                     }
                 }
                 self.compute_forces_checked(false, full, true)?;
                 let p = &mut self.particles;
+                let (old_force, old_torque) = (&self.accumulated.0, &self.accumulated.1);
                 for k in 0..n {
                     if !p.frozen[k] {
-                        sub_assign(&mut p.velocity[k], scale(old[k].0, half * p.inv_mass[k]));
-                        sub_assign(&mut p.angular_velocity[k], scale(old[k].1, half * p.inv_inertia[k]));
+                        sub_assign(&mut p.velocity[k], scale(add(old_force[k], scale(g, p.mass[k])), half * p.inv_mass[k]));
+                        sub_assign(&mut p.angular_velocity[k], scale(old_torque[k], half * p.inv_inertia[k]));
                     }
                 }
-                self.predicted_from = old;
             } else {
                 self.compute_forces_checked(false, full, true)?;
             }
