@@ -1144,42 +1144,28 @@ impl ModelVisitor for PairLoop<'_> {
         let bounds = ns.thread_bounds.clone();
         // The histories are stored densely, in slot order, for the touching slots only: each chunk streams through
         // its consecutive piece of them and writes its new run to its own buffer; the new runs, one per chunk, are
-        // the next store. After a rebuild (one run) or with a new split, a chunk's piece is found by counting the
-        // touching slots before it; only where a piece would straddle two runs are the runs joined first.
+        // the next store. After a rebuild (one run) or with a new split, the pieces are cut from one run by counting
+        // the touching slots before each chunk (runs of an older split, e.g. another thread count, are joined first).
         let chunks = bounds.len() - 1;
-        let runs_match = !resplit && ns.contacts.len() == chunks;
-        let pieces_of_runs: Vec<(usize, usize, usize)> = if runs_match {
+        let pieces_of_runs: Vec<(usize, usize, usize)> = if !resplit && ns.contacts.len() == chunks {
             ns.contacts.iter().enumerate().map(|(r, run)| (r, 0, run.len())).collect()
         } else {
-            let mut run_start = vec![0usize];
-            for run in &ns.contacts {
-                run_start.push(run_start.last().unwrap() + run.len());
-            }
-            let mut first = 0usize;
-            let mut found = Vec::with_capacity(chunks);
-            for w in bounds.windows(2) {
-                let slots = ns.start[w[0]] as usize..ns.start[w[1]] as usize;
-                let touching = ns.active[slots].iter().filter(|&&a| a).count();
-                let r = run_start.partition_point(|&s| s <= first).saturating_sub(1).min(ns.contacts.len().saturating_sub(1));
-                let lo = first - run_start.get(r).copied().unwrap_or(0);
-                found.push((r, lo, lo + touching));
-                first += touching;
-            }
-            if found.iter().any(|&(r, _, hi)| hi > ns.contacts.get(r).map_or(0, Vec::len)) {
-                let total = ns.contacts.iter().map(Vec::len).sum();
-                let mut joined = Vec::with_capacity(total);
+            if ns.contacts.len() > 1 {
+                let mut joined = Vec::with_capacity(ns.contacts.iter().map(Vec::len).sum());
                 for run in std::mem::take(&mut ns.contacts) {
                     joined.extend(run);
                 }
                 ns.contacts = vec![joined];
-                let mut first = 0usize;
-                for f in found.iter_mut() {
-                    let touching = f.2 - f.1;
-                    *f = (0, first, first + touching);
-                    first += touching;
-                }
             }
-            found
+            let mut first = 0usize;
+            bounds
+                .windows(2)
+                .map(|w| {
+                    let touching = ns.active[ns.start[w[0]] as usize..ns.start[w[1]] as usize].iter().filter(|&&a| a).count();
+                    first += touching;
+                    (0, first - touching, first)
+                })
+                .collect()
         };
         // Each chunk gets its slots' active flags, its piece of the histories and a buffer for the new run, and adds
         // forces into its own rows of the accumulated arrays and into its spill for partners beyond them.
