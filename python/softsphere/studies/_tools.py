@@ -180,8 +180,8 @@ def sheared_run(dim: int, positions, radii, lengths, density: float, model, shea
     Simulation's automatic T/50 of the stiffest (smallest-mass) pair. The mean shear stress is the exact time
     average from the shear work W of the Lees-Edwards boundary, tau = dW / (shear_rate V dt) (every step counts);
     normal stresses, coordination and mean overlaps are averages over the samples, the largest overlap is the
-    largest seen in any sample. Stresses in Pa (2D: per 1 m of
-    disk thickness, i.e. the 2D stress in N/m per unit depth). Errors: block standard errors (8 blocks)."""
+    largest seen in any sample. Stresses in Pa (2D: per 1 m of disk thickness, i.e. the 2D stress in N/m per unit
+    depth). Errors: block standard errors (8 blocks)."""
     rng = np.random.default_rng(seed)
     d = 2.0 * float(np.mean(radii))
     n = len(radii)
