@@ -169,8 +169,19 @@ impl NeighborState {
         let slots = self.partner.len();
         let touching = self.active.iter().filter(|&&a| a).count();
         let stored: usize = self.contacts.iter().map(Vec::len).sum();
-        !self.valid
-            || (self.active.len() == slots && self.image.len() == slots && self.start.last().map_or(slots == 0, |&e| e as usize == slots) && stored == touching)
+        let shape = self.active.len() == slots && self.image.len() == slots && self.start.last().map_or(slots == 0, |&e| e as usize == slots);
+        // Runs that belong to the stored split must each hold their own chunk's histories (the force loop then takes
+        // them as they are); runs of another split are re-cut and need only the right total.
+        let runs_fit = || {
+            self.thread_bounds.len() != self.contacts.len() + 1
+                || self.thread_bounds.last() != Some(&(self.start.len().saturating_sub(1)))
+                || self.thread_bounds.windows(2).zip(&self.contacts).all(|(w, run)| {
+                    let (lo, hi) = (self.start.get(w[0]).copied(), self.start.get(w[1]).copied());
+                    matches!((lo, hi), (Some(lo), Some(hi)) if lo <= hi && hi as usize <= slots
+                        && self.active[lo as usize..hi as usize].iter().filter(|&&a| a).count() == run.len())
+                })
+        };
+        !self.valid || (shape && stored == touching && runs_fit())
     }
 }
 
@@ -1259,8 +1270,11 @@ impl ModelVisitor for PairLoop<'_> {
             }
         }
         sim.spill = spill;
-        // The new runs are the store; the old runs are the next evaluation's buffers.
-        sim.contact_scratch = std::mem::replace(&mut sim.neighbors.contacts, outputs);
+        // The new runs are the store; the old runs are the next evaluation's buffers, unless they were cut for
+        // another split (after a rebuild: one run of every history, which as chunk 0's buffer would keep room for
+        // all of them beside the store).
+        let old = std::mem::replace(&mut sim.neighbors.contacts, outputs);
+        sim.contact_scratch = if old.len() == chunks { old } else { Vec::new() };
         let mut stats = ContactStats::default();
         let mut virial: Vec<[f64; 9]> = Vec::new();
         for (st, v) in parts {

@@ -380,6 +380,15 @@ fn threaded_force_loop_tracks_one_thread_through_rebuilds_and_thread_changes() {
         }
         let stored: usize = many.neighbors.contacts.iter().map(Vec::len).sum();
         assert_eq!(stored, contacts(&many), "{plan:?}: one history per touching slot");
+        assert!(many.neighbors.consistent(), "{plan:?}");
+        if many.threads > 1 {
+            // A history moved from one chunk's run to another keeps the total but no longer fits the split that a
+            // checkpoint stores with it: refused on loading.
+            let mut moved = many.neighbors.clone();
+            let c = moved.contacts[1].pop().expect("contacts in the second chunk");
+            moved.contacts[0].push(c);
+            assert!(!moved.consistent(), "{plan:?}");
+        }
     }
 }
 
