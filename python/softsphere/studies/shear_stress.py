@@ -165,7 +165,7 @@ def minimum_stiffness(data: dict, tolerance: float, sigmas: float = 2.0) -> dict
                            "softest_normal_ratio_err", "softest_valid_stiffness_star", "softest_valid_shear_ratio",
                            "softest_valid_shear_ratio_err", "softest_valid_normal_ratio",
                            "softest_valid_normal_ratio_err", "interpenetrating_stiffnesses_star")}
-    through = np.asarray(data.get("interpenetrating", [False] * len(ks)), dtype=bool)
+    through = np.asarray(data["interpenetrating"], dtype=bool)
     for ee in sorted(set(e.tolist())):
         for ff in sorted(set(phi.tolist())):
             sel = np.nonzero((e == ee) & (phi == ff))[0]
@@ -315,7 +315,7 @@ def _draw(path, data: dict, summary: dict, prm: dict, caption: str):
     e = np.asarray(data["restitution"])
     phi = np.asarray(data["solid_fraction"])
     ks = np.asarray(data["stiffness_star"])
-    through = np.asarray(data.get("interpenetrating", [False] * len(ks)), dtype=bool)
+    through = np.asarray(data["interpenetrating"], dtype=bool)
     grid = sorted(set(ks.tolist()))
     cmap = colormaps["viridis"]
     colour = {k: cmap(i / max(1, len(grid) - 1)) for i, k in enumerate(grid)}
