@@ -1208,11 +1208,16 @@ impl ModelVisitor for PairLoop<'_> {
         let start = &ns.start;
         let partner = &ns.partner;
         let image = &ns.image;
-        // Displacement and velocity offset of each of the 27 images, once per evaluation.
-        let shifts: Vec<(Vec3, Vec3, i32)> = (0..27u8).map(|c| {
+        // Displacement of each of the 27 images (what the distance scan reads), and the velocity offset and y
+        // crossing (only touching pairs need them), once per evaluation. Padded to 32 so that an index masked to
+        // five bits needs no bounds check.
+        let mut shifts = [[0.0f64; 3]; 32];
+        let mut image_motion = [([0.0f64; 3], 0i32); 32];
+        for c in 0..27u8 {
             let (sh, dv) = domain.image_shift(super::domain::Image(c));
-            (sh, dv, super::domain::Image(c).k()[1])
-        }).collect();
+            shifts[c as usize] = sh;
+            image_motion[c as usize] = (dv, super::domain::Image(c).k()[1]);
+        }
         let moduli = sim.hertz_from_materials.then(|| ModulusTable::new(&sim.materials));
         let moduli = moduli.as_ref();
         let ctx = PairContext { model, moduli, tangential, p, dt, full, advance: self.advance };
@@ -1230,18 +1235,25 @@ impl ModelVisitor for PairLoop<'_> {
             // About as many contacts as before: room for a few more without doubling the buffer.
             kept.reserve(old.len() + old.len() / 16 + 64);
             let mut old = old.iter();
+            // Most listed pairs do not touch: the scan keeps the row's slices and the particle arrays in registers
+            // (slices taken here, not re-read through the list on every pair).
+            let (position, radius): (&[Vec3], &[f64]) = (&p.position, &p.radius);
             for i in i0..i1 {
-                let (xi, ri) = (p.position[i], p.radius[i]);
-                for e in start[i] as usize..start[i + 1] as usize {
-                    let j = partner[e] as usize;
-                    let (shift, dv_shift, ky) = shifts[image[e] as usize];
-                    let d = sub(add(p.position[j], shift), xi);
-                    let rsum = ri + p.radius[j];
+                let (xi, ri) = (position[i], radius[i]);
+                let (lo, hi) = (start[i] as usize, start[i + 1] as usize);
+                let row = partner[lo..hi].iter().zip(&image[lo..hi]).zip(active[lo - base..hi - base].iter_mut());
+                for ((&j, &img), a) in row {
+                    let j = j as usize;
+                    let img = img as usize & 31;
+                    let shift = shifts[img];
+                    let xj = position[j];
+                    let d = [(xj[0] + shift[0]) - xi[0], (xj[1] + shift[1]) - xi[1], (xj[2] + shift[2]) - xi[2]];
+                    let rsum = ri + radius[j];
                     let r2 = norm2(d);
-                    let a = &mut active[e - base];
                     let previous = if *a { old.next() } else { None };
                     if r2 >= rsum * rsum {
                         if let Some(c) = previous {
+                            let dv_shift = image_motion[img].0;
                             let rate = -dot(add(sub(p.velocity[j], p.velocity[i]), dv_shift), d) / r2.sqrt();
                             let law = ModulusTable::law(moduli, model, p, i, j);
                             st.normal_work += closing_work(&law, c, effective_mass(p, i, j), rate);
@@ -1249,6 +1261,7 @@ impl ModelVisitor for PairLoop<'_> {
                         }
                         continue;
                     }
+                    let (dv_shift, ky) = image_motion[img];
                     let pair = TouchingPair { i, j, d, r2, rsum, dv_shift, ky };
                     touching_pair(&ctx, &pair, previous, a, &mut kept, &mut sum, &mut st, &mut virial);
                 }
