@@ -1157,6 +1157,7 @@ def run_scenario(scenario: Scenario, *, steps: int | None = None, time: float | 
             spent += _time.perf_counter() - t
 
         phases0 = dict(sim._engine.timings)
+        rebuilds0 = sim._engine.rebuilds
         t0 = _time.perf_counter()
         try:
             sim.run(steps=steps, progress=progress, callback=callback if intervals else None, every=chunk)
@@ -1171,6 +1172,8 @@ def run_scenario(scenario: Scenario, *, steps: int | None = None, time: float | 
     # Where the stepping time went (engine phases, s; LAMMPS' timing breakdown): pairs, walls, integrate,
     # neighbors, other. Output between chunks is in none of them (wall_seconds excludes it too).
     result["timings"] = {k: v - phases0.get(k, 0.0) for k, v in sim._engine.timings}
+    # Neighbour-list rebuilds during the stepping (LAMMPS' "Neighbor list builds").
+    result["neighbor_rebuilds"] = sim._engine.rebuilds - rebuilds0
     result.update({"start_step": start_step, "interrupted": interrupted,
                    "output_directory": os.path.abspath(writer.dir),
                    "energy": {k: final[k] for k in _ENERGY_COLUMNS}})

@@ -174,37 +174,56 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
         let mut partner = Vec::with_capacity(8 * (hi - lo));
         let mut images = Vec::with_capacity(8 * (hi - lo));
         let mut cells: Vec<(usize, Image)> = Vec::with_capacity(32);
-        let mut shifts: Vec<Vec3> = Vec::with_capacity(32);
+        // The stencil of the current cell as runs of particles: consecutive cells seen at the same image are one
+        // index range when the particles are sorted by cell (a row of three cells along x, usually), and cells
+        // numbered below the current one hold only lower indices, so they are left out. Same partners, same order
+        // as cell by cell, with a third of the loop overhead.
+        let mut runs: Vec<(usize, usize, usize, Image, Vec3)> = Vec::with_capacity(32);
         let mut current = usize::MAX;
         for i in lo..hi {
             let xi = positions[i];
             let c = cell_of_particle[i] as usize;
             if c != current {
                 stencil(grid, domain, c, 2.0 * r_max + skin, &mut cells);
-                shifts.clear();
-                shifts.extend(cells.iter().map(|&(_, im)| domain.image_shift(im).0));
+                runs.clear();
+                for &(cell, image) in &cells {
+                    if sorted && cell < c {
+                        continue;
+                    }
+                    match runs.last_mut() {
+                        Some(run) if sorted && run.3 == image && run.2 + 1 == cell => {
+                            run.1 = bins.start[cell + 1] as usize;
+                            run.2 = cell;
+                        }
+                        _ => runs.push((bins.start[cell] as usize, bins.start[cell + 1] as usize, cell, image, domain.image_shift(image).0)),
+                    }
+                }
                 current = c;
             }
             let ri = radii[i];
             let before = partner.len();
-            for (&(cell, image), shift) in cells.iter().zip(&shifts) {
+            for &(first, last, _, image, shift) in &runs {
                 let (xs, ys, zs) = (xi[0] - shift[0], xi[1] - shift[1], xi[2] - shift[2]);
-                let (mut lo, hi) = (bins.start[cell] as usize, bins.start[cell + 1] as usize);
-                if sorted {
-                    // Particles in cell order: a cell's members are one index range, so skip the part below i.
-                    lo = lo.max(i + 1);
-                }
-                for &j in &bins.particles[lo.min(hi)..hi] {
-                    let j = j as usize;
-                    if j <= i {
-                        continue;
-                    }
-                    let xj = positions[j];
+                let mut check = |j: usize, xj: Vec3, rj: f64| {
                     let (dx, dy, dz) = (xj[0] - xs, xj[1] - ys, xj[2] - zs);
-                    let reach = ri + radii[j] + skin;
+                    let reach = ri + rj + skin;
                     if dx * dx + dy * dy + dz * dz < reach * reach && !exclude(i, j) {
                         partner.push(j as u32);
                         images.push(image);
+                    }
+                };
+                if sorted {
+                    // Particles in cell order: the run's members are its index range; skip the part up to i.
+                    let first = first.max(i + 1).min(last);
+                    for ((j, &xj), &rj) in (first..).zip(&positions[first..last]).zip(&radii[first..last]) {
+                        check(j, xj, rj);
+                    }
+                } else {
+                    for &j in &bins.particles[first..last] {
+                        let j = j as usize;
+                        if j > i {
+                            check(j, positions[j], radii[j]);
+                        }
                     }
                 }
             }
