@@ -3,14 +3,16 @@
 Each case runs in its own process, so that the peak resident set (``ru_maxrss``) belongs to it alone. A case builds
 a pressed lattice of N glass spheres (d = 1 mm) in a fully periodic box, every nearest neighbour overlapping by
 1e-3 d, so every pair of neighbours is a contact with a history; damped linear springs with Cundall-Strack friction
-(the state the chute carries: normal history, tangential spring, last overlap and force). It measures the peak RSS
+(the state the chute carries: tangential spring, last overlap and force, 40 B a contact), or with ``--law
+hysteretic`` Walton-Braun springs, whose contacts keep their unloading line too (56 B). It measures the peak RSS
 before the Simulation exists (numpy, the input arrays) and after a few steps (the first neighbour build, contact
 histories created, then carried through one more rebuild), and prints the difference per particle:
 
     simple cubic: 6 contacts a sphere (a random dense packing has about the same)
     fcc:          12 contacts a sphere (the most a monodisperse packing can have)
 
-Usage: python bench/memory_per_particle.py [--particles N] [--threads T]. Not run in CI (about 1 GB, a minute).
+Usage: python bench/memory_per_particle.py [--particles N] [--threads T] [--law dashpot|hysteretic]. Not run in CI
+(about 1 GB, a minute).
 """
 from __future__ import annotations
 
@@ -49,7 +51,7 @@ def peak_rss_bytes() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux reports KiB
 
 
-def one_case(kind: str, particles: int, threads: int) -> dict:
+def one_case(kind: str, particles: int, threads: int, law: str) -> dict:
     import numpy as np
 
     import softsphere as ss
@@ -60,10 +62,11 @@ def one_case(kind: str, particles: int, threads: int) -> dict:
     glass = ss.Material.builtin("glass")
     mass = glass.density * math.pi / 6 * d**3
     radii = np.full(n, d / 2)
+    model = (ss.models.LinearDashpot.from_restitution(1e5, 0.9, mass / 2) if law == "dashpot"
+             else ss.models.HystereticLinearSpring(k_load=1e5, k_unload=1e5 / 0.81))
     before = peak_rss_bytes()
     sim = ss.Simulation(dimension=3, box=((0, 0, 0), (edge,) * 3), periodic=(True, True, True),
-                        model=ss.models.LinearDashpot.from_restitution(1e5, 0.9, mass / 2), gravity=(0, 0, 0),
-                        threads=threads)
+                        model=model, gravity=(0, 0, 0), threads=threads)
     sim.set_tangential(stiffness=2 / 7 * 1e5, friction=0.5)
     sim.add_particles(x, radii, glass, allow_overlap=True)
     del x, radii
@@ -85,15 +88,17 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--particles", type=int, default=1_000_000)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--law", choices=["dashpot", "hysteretic"], default="dashpot",
+                    help="damped linear spring (no normal history) or Walton-Braun spring (its history kept)")
     ap.add_argument("--case", choices=["sc", "fcc"], help=argparse.SUPPRESS)  # one case, in this process
     args = ap.parse_args(argv)
     if args.case:
-        print(json.dumps(one_case(args.case, args.particles, args.threads)))
+        print(json.dumps(one_case(args.case, args.particles, args.threads, args.law)))
         return 0
     worst = 0.0
     for kind in ("sc", "fcc"):
         out = subprocess.run([sys.executable, __file__, "--case", kind, "--particles", str(args.particles),
-                              "--threads", str(args.threads)], capture_output=True, text=True)
+                              "--threads", str(args.threads), "--law", args.law], capture_output=True, text=True)
         if out.returncode != 0:
             print(out.stderr, file=sys.stderr)
             return 1

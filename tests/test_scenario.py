@@ -548,8 +548,10 @@ def test_a_checkpoint_whose_histories_do_not_fit_its_neighbour_list_is_refused(t
     sim.run(steps=2, progress=False)
     sim.checkpoint(tmp_path / "c.json")
     state = json.loads((tmp_path / "c.json").read_text())
-    runs = state["engine"]["neighbors"]["contacts"]
+    # a law without normal history stores plain records: tangential spring, last overlap and force
+    runs = state["engine"]["neighbors"]["contacts"]["plain"]
     assert sum(len(r) for r in runs) == 1  # the one touching pair
+    assert set(runs[0][0]) == {"shear", "overlap", "normal_force"}
     runs[0].clear()
     (tmp_path / "bad.json").write_text(json.dumps(state))
     with pytest.raises(ValueError, match="contact histories do not match"):

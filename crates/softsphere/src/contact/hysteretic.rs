@@ -72,6 +72,7 @@ impl HystereticLinearSpring {
 }
 
 impl NormalModel for HystereticLinearSpring {
+    const HAS_HISTORY: bool = true;
     const NAME: &'static str = "hysteretic_linear_spring";
     const SUMMARY: &'static str = "Walton-Braun hysteretic spring, constant unloading stiffness (e = sqrt(k_L/k_U))";
     const PARAMETERS: &'static [ParamInfo] =
@@ -138,6 +139,7 @@ impl VariableHystereticSpring {
 }
 
 impl NormalModel for VariableHystereticSpring {
+    const HAS_HISTORY: bool = true;
     const NAME: &'static str = "variable_hysteretic_spring";
     const SUMMARY: &'static str = "Walton-Braun hysteretic spring, k_U = k_L + S F_max (restitution falls with speed)";
     const PARAMETERS: &'static [ParamInfo] = &[

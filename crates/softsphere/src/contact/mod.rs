@@ -105,6 +105,9 @@ pub trait NormalModel: Clone + Send + Sync + 'static {
     /// One line for `softsphere models`.
     const SUMMARY: &'static str;
     const PARAMETERS: &'static [ParamInfo];
+    /// Whether the law keeps a per-contact history (`new_history` / `update_history` do something). The engine
+    /// stores a contact's `NormalHistory` only for such laws: 16 bytes a contact less for the others.
+    const HAS_HISTORY: bool = false;
 
     fn validate(&self) -> Result<()>;
 
@@ -269,6 +272,44 @@ mod tests {
     fn invalid_values_are_rejected_after_parsing() {
         let e = AnyNormalModel::from_json(r#"{"model": "hysteretic_linear_spring", "k_load": 2e5, "k_unload": 1e5}"#).unwrap_err();
         assert!(e.contains("k_unload"), "{e}");
+    }
+
+    struct HistoryUse;
+    impl ModelVisitor for HistoryUse {
+        type Output = (bool, bool);
+        /// (declares a history, its history moved through a load-unload-reload cycle)
+        fn visit<M: NormalModel>(self, m: &M) -> (bool, bool) {
+            let mut h = m.new_history();
+            let mut moved = h != NormalHistory::default();
+            for k in (0..=40).chain((10..40).rev()).chain(10..60) {
+                m.update_history(1e-5 * k as f64, &mut h);
+                moved |= h != NormalHistory::default();
+            }
+            (M::HAS_HISTORY, moved)
+        }
+    }
+
+    #[test]
+    fn models_with_a_history_declare_it() {
+        // The engine drops the history of laws that do not declare one: a law that keeps one must say so.
+        let models = [
+            r#"{"model": "linear_spring", "stiffness": 1e5}"#,
+            r#"{"model": "linear_dashpot", "stiffness": 1e5, "damping": 3.0}"#,
+            r#"{"model": "hysteretic_linear_spring", "k_load": 1e5, "k_unload": 4e5}"#,
+            r#"{"model": "variable_hysteretic_spring", "k_load": 1e5, "slope": 1e6}"#,
+            r#"{"model": "hertz", "stiffness": 1e9}"#,
+            r#"{"model": "damped_hertz", "stiffness": 1e9, "damping": 3.0}"#,
+            r#"{"model": "viscoelastic_hertz", "stiffness": 1e9, "dissipation": 1e-4}"#,
+            r#"{"model": "tsuji_hertz", "stiffness": 1e9, "alpha": 0.3}"#,
+        ];
+        assert_eq!(models.len(), AnyNormalModel::catalogue().len(), "every registered model is checked");
+        for text in models {
+            let m = AnyNormalModel::from_json(text).unwrap();
+            let (declared, moved) = m.visit(HistoryUse);
+            assert_eq!(declared, moved, "{}: HAS_HISTORY = {declared} but its history moved: {moved}", m.name());
+        }
+        let declared: Vec<&str> = models.iter().map(|t| AnyNormalModel::from_json(t).unwrap()).filter(|m| m.visit(HistoryUse).0).map(|m| m.name()).collect();
+        assert_eq!(declared, ["hysteretic_linear_spring", "variable_hysteretic_spring"]);
     }
 
     #[test]

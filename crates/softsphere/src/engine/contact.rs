@@ -55,6 +55,107 @@ impl ContactState {
     }
 }
 
+/// What a pair contact keeps between steps in the neighbour list: the whole `ContactState`, or (`PlainContact`) all
+/// of it but the normal model's history, for laws that keep none (`NormalModel::HAS_HISTORY`).
+pub trait Record: Copy + Default + Send + Sync + std::fmt::Debug + PartialEq + 'static {
+    fn state(&self) -> ContactState;
+    fn from_state(c: &ContactState) -> Self;
+    /// The same contact seen from the other body.
+    fn reversed(self) -> Self;
+}
+
+impl Record for ContactState {
+    #[inline(always)]
+    fn state(&self) -> ContactState {
+        *self
+    }
+    #[inline(always)]
+    fn from_state(c: &ContactState) -> Self {
+        *c
+    }
+    fn reversed(self) -> Self {
+        ContactState::reversed(self)
+    }
+}
+
+/// A contact's state without the normal model's history (40 bytes instead of 56).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlainContact {
+    /// Tangential spring displacement of the second body relative to the first, m.
+    pub shear: Vec3,
+    /// Overlap (m) and normal force (N) at the previous evaluation.
+    pub overlap: f64,
+    pub normal_force: f64,
+}
+
+impl Record for PlainContact {
+    #[inline(always)]
+    fn state(&self) -> ContactState {
+        ContactState { normal: NormalHistory::default(), shear: self.shear, overlap: self.overlap, normal_force: self.normal_force }
+    }
+    #[inline(always)]
+    fn from_state(c: &ContactState) -> Self {
+        PlainContact { shear: c.shear, overlap: c.overlap, normal_force: c.normal_force }
+    }
+    fn reversed(mut self) -> Self {
+        self.shear = scale(self.shear, -1.0);
+        self
+    }
+}
+
+/// The histories of the touching pairs of a neighbour list, in slot order, as runs (one per force-loop chunk), in
+/// the record their law needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PairHistories {
+    /// With the normal model's history (hysteretic laws).
+    Full(Vec<Vec<ContactState>>),
+    Plain(Vec<Vec<PlainContact>>),
+}
+
+impl Default for PairHistories {
+    fn default() -> Self {
+        PairHistories::Plain(Vec::new())
+    }
+}
+
+impl PairHistories {
+    /// Empty runs of the kind a law needs.
+    pub fn for_law(has_history: bool) -> Self {
+        if has_history { PairHistories::Full(Vec::new()) } else { PairHistories::Plain(Vec::new()) }
+    }
+
+    pub fn is_full(&self) -> bool {
+        matches!(self, PairHistories::Full(_))
+    }
+
+    /// Length of each run.
+    pub fn run_lengths(&self) -> Vec<usize> {
+        match self {
+            PairHistories::Full(runs) => runs.iter().map(Vec::len).collect(),
+            PairHistories::Plain(runs) => runs.iter().map(Vec::len).collect(),
+        }
+    }
+
+    pub fn total(&self) -> usize {
+        self.run_lengths().iter().sum()
+    }
+
+    /// The same histories in the record a law with (or without) a normal history needs; a contact that gains a
+    /// normal history this way starts with `fresh` (the new law's `new_history`: on its loading line).
+    pub fn converted(self, has_history: bool, fresh: NormalHistory) -> Self {
+        match (self, has_history) {
+            (PairHistories::Plain(runs), true) => PairHistories::Full(
+                runs.into_iter().map(|run| run.iter().map(|c| ContactState { normal: fresh, ..c.state() }).collect()).collect(),
+            ),
+            (PairHistories::Full(runs), false) => {
+                PairHistories::Plain(runs.into_iter().map(|run| run.iter().map(PlainContact::from_state).collect()).collect())
+            }
+            (same, _) => same,
+        }
+    }
+}
+
 /// Geometry and kinematics of a contact, body i to body j.
 pub struct Kinematics {
     /// Unit normal from i to j.

@@ -12,7 +12,7 @@ pub mod simulation;
 pub mod vec3;
 pub mod walls;
 
-pub use contact::{ContactState, Tangential};
+pub use contact::{ContactState, PairHistories, PlainContact, Record, Tangential};
 pub use domain::{Domain, LeesEdwards};
 pub use ledger::{Ledger, Observation};
 pub use particles::Particles;

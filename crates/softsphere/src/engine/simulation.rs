@@ -5,7 +5,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::contact::{closing_work, contact_force, validate_step, ContactState, Kinematics, Tangential};
+use super::contact::{closing_work, contact_force, validate_step, ContactState, Kinematics, PairHistories, Record, Tangential};
 use super::domain::Domain;
 use super::ledger::{ContactStats, Ledger, Observation};
 use super::neighbor::{self, CellGrid, NeighborList};
@@ -75,7 +75,7 @@ pub struct NeighborState {
     pub image: Vec<u8>,
     /// Histories of the touching slots only, in slot order (dense: the force loop streams through them), as one
     /// run per force-loop chunk of rows (one run after a rebuild, split at the first evaluation).
-    pub contacts: Vec<Vec<ContactState>>,
+    pub contacts: PairHistories,
     /// Whether the pair of each slot touches (its contact exists).
     pub active: Vec<bool>,
     /// First row of each force-loop chunk, and n (chosen at the first evaluation with a given thread count).
@@ -156,7 +156,7 @@ pub struct Simulation {
     spill: Vec<(Vec<Vec3>, Vec<Vec3>)>,
     /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
     #[serde(skip)]
-    contact_scratch: Vec<Vec<ContactState>>,
+    contact_scratch: PairHistories,
     /// Contact virial per particle slot at the last observed step (half of each pair contact's branch x force on
     /// each body, all of a wall contact's on the particle), N m, row-major 3 x 3: the stress in slabs.
     #[serde(skip)]
@@ -168,17 +168,18 @@ impl NeighborState {
     pub fn consistent(&self) -> bool {
         let slots = self.partner.len();
         let touching = self.active.iter().filter(|&&a| a).count();
-        let stored: usize = self.contacts.iter().map(Vec::len).sum();
+        let lengths = self.contacts.run_lengths();
+        let stored: usize = lengths.iter().sum();
         let shape = self.active.len() == slots && self.image.len() == slots && self.start.last().map_or(slots == 0, |&e| e as usize == slots);
         // Runs that belong to the stored split must each hold their own chunk's histories (the force loop then takes
         // them as they are); runs of another split are re-cut and need only the right total.
         let runs_fit = || {
-            self.thread_bounds.len() != self.contacts.len() + 1
+            self.thread_bounds.len() != lengths.len() + 1
                 || self.thread_bounds.last() != Some(&(self.start.len().saturating_sub(1)))
-                || self.thread_bounds.windows(2).zip(&self.contacts).all(|(w, run)| {
+                || self.thread_bounds.windows(2).zip(&lengths).all(|(w, &run)| {
                     let (lo, hi) = (self.start.get(w[0]).copied(), self.start.get(w[1]).copied());
                     matches!((lo, hi), (Some(lo), Some(hi)) if lo <= hi && hi as usize <= slots
-                        && self.active[lo as usize..hi as usize].iter().filter(|&&a| a).count() == run.len())
+                        && self.active[lo as usize..hi as usize].iter().filter(|&&a| a).count() == run)
                 })
         };
         !self.valid || (shape && stored == touching && runs_fit())
@@ -215,7 +216,7 @@ impl Simulation {
             timings: PhaseTimes::default(),
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
-            contact_scratch: Vec::new(),
+            contact_scratch: PairHistories::default(),
             particle_virial: Vec::new(),
         })
     }
@@ -483,10 +484,10 @@ impl Simulation {
         // ids of the old indices besides. (Copying the histories out first, with their pairs' ids, cost 64 bytes
         // a contact more at the peak of a rebuild.)
         let previous = std::mem::take(&mut self.neighbors);
-        let carry = previous.valid || !previous.contacts.is_empty();
+        let carry = previous.valid || previous.contacts.total() > 0;
         let old_ids: Vec<u32> = if carry { self.particles.id.clone() } else { Vec::new() };
         // The force loop's spare history buffers: grown again at the next evaluation, not kept through the peak.
-        self.contact_scratch = Vec::new();
+        self.contact_scratch = PairHistories::default();
         let mut old_wall: Vec<std::collections::HashMap<u32, ContactState, IdHash>> = self
             .walls
             .iter()
@@ -550,25 +551,19 @@ impl Simulation {
                     place += 1;
                 }
             }
-            debug_assert_eq!(place as usize, previous.contacts.iter().map(Vec::len).sum::<usize>(), "one history per touching slot");
+            debug_assert_eq!(place as usize, previous.contacts.total(), "one history per touching slot");
         }
         drop(old_ids);
         carried.sort_unstable_by_key(|&(slot, _, _)| slot);
         // Where each old run starts in slot order.
-        let mut run_start = Vec::with_capacity(previous.contacts.len() + 1);
-        run_start.push(0usize);
-        for run in &previous.contacts {
-            run_start.push(run_start.last().unwrap() + run.len());
+        let mut run_start = vec![0usize];
+        for len in previous.contacts.run_lengths() {
+            run_start.push(run_start.last().unwrap() + len);
         }
-        let contacts: Vec<ContactState> = carried
-            .iter()
-            .map(|&(_, place, flip)| {
-                let place = place as usize;
-                let r = run_start.partition_point(|&s| s <= place) - 1;
-                let c = previous.contacts[r][place - run_start[r]];
-                if flip { c.reversed() } else { c }
-            })
-            .collect();
+        let contacts = match &previous.contacts {
+            PairHistories::Full(runs) => PairHistories::Full(vec![carry_histories(runs, &run_start, &carried)]),
+            PairHistories::Plain(runs) => PairHistories::Plain(vec![carry_histories(runs, &run_start, &carried)]),
+        };
         drop((carried, previous));
         for (w, wall) in self.walls.iter_mut().enumerate() {
             wall.candidates.clear();
@@ -588,7 +583,7 @@ impl Simulation {
             start: list.start,
             partner: list.partner,
             image: list.image.iter().map(|im| im.0).collect(),
-            contacts: vec![contacts],
+            contacts,
             active,
             thread_bounds: Vec::new(),
             thread_spill: Vec::new(),
@@ -997,12 +992,12 @@ struct TouchingPair {
 /// spilling its registers.
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn touching_pair<M: NormalModel>(
+fn touching_pair<M: NormalModel, R: Record>(
     ctx: &PairContext<M>,
     pair: &TouchingPair,
-    previous: Option<&ContactState>,
+    previous: Option<&R>,
     a: &mut bool,
-    kept: &mut Vec<ContactState>,
+    kept: &mut Vec<R>,
     sum: &mut Accumulator,
     st: &mut ContactStats,
     virial: &mut [[f64; 9]],
@@ -1010,7 +1005,7 @@ fn touching_pair<M: NormalModel>(
     let p = ctx.p;
     let TouchingPair { i, j, d, r2, rsum, dv_shift, ky } = *pair;
     let ri = p.radius[i];
-    let mut c = previous.copied().unwrap_or_default();
+    let mut c = previous.map(R::state).unwrap_or_default();
     let m_eff = effective_mass(p, i, j);
     let r = r2.sqrt();
     let nrm = scale(d, 1.0 / r);
@@ -1032,7 +1027,7 @@ fn touching_pair<M: NormalModel>(
         ctx.model
     };
     let cf = contact_force(model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full, ctx.advance);
-    kept.push(c);
+    kept.push(R::from_state(&c));
     sum.add(i, scale(cf.on_j, -1.0), cf.torque_i);
     sum.add(j, cf.on_j, cf.torque_j);
     if ctx.full {
@@ -1050,6 +1045,21 @@ fn touching_pair<M: NormalModel>(
     if ky != 0 {
         st.shear_force -= ky as f64 * cf.on_j[0];
     }
+}
+
+/// The histories a rebuild carries, in new slot order: `carried` holds each one's new slot (sorted), its place in
+/// the old runs (slot order; `run_start`: where each run starts) and whether the new slot sees the pair from the
+/// other body.
+fn carry_histories<R: Record>(runs: &[Vec<R>], run_start: &[usize], carried: &[(u32, u32, bool)]) -> Vec<R> {
+    carried
+        .iter()
+        .map(|&(_, place, flip)| {
+            let place = place as usize;
+            let r = run_start.partition_point(|&s| s <= place) - 1;
+            let c = runs[r][place - run_start[r]];
+            if flip { c.reversed() } else { c }
+        })
+        .collect()
 }
 
 struct HasHertzStiffness;
@@ -1108,8 +1118,35 @@ struct PairLoop<'a> {
 
 impl ModelVisitor for PairLoop<'_> {
     type Output = ContactStats;
-    fn visit<M: NormalModel>(self, model: &M) -> ContactStats {
-        let sim = self.sim;
+    fn visit<M: NormalModel>(mut self, model: &M) -> ContactStats {
+        let sim = &mut *self.sim;
+        if sim.neighbors.contacts.is_full() != M::HAS_HISTORY {
+            // The law changed between one with a normal history and one without: the records follow.
+            let h = std::mem::take(&mut sim.neighbors.contacts);
+            sim.neighbors.contacts = h.converted(M::HAS_HISTORY, model.new_history());
+            sim.contact_scratch = PairHistories::for_law(M::HAS_HISTORY);
+        }
+        match (std::mem::take(&mut sim.neighbors.contacts), std::mem::take(&mut sim.contact_scratch)) {
+            (PairHistories::Full(runs), scratch) => {
+                let scratch = if let PairHistories::Full(s) = scratch { s } else { Vec::new() };
+                let (stats, runs, scratch) = self.forces(model, runs, scratch);
+                (self.sim.neighbors.contacts, self.sim.contact_scratch) = (PairHistories::Full(runs), PairHistories::Full(scratch));
+                stats
+            }
+            (PairHistories::Plain(runs), scratch) => {
+                let scratch = if let PairHistories::Plain(s) = scratch { s } else { Vec::new() };
+                let (stats, runs, scratch) = self.forces(model, runs, scratch);
+                (self.sim.neighbors.contacts, self.sim.contact_scratch) = (PairHistories::Plain(runs), PairHistories::Plain(scratch));
+                stats
+            }
+        }
+    }
+}
+
+impl PairLoop<'_> {
+    /// The force loop with contact records R: the store `runs` in, the new store and the spare buffers out.
+    fn forces<M: NormalModel, R: Record>(&mut self, model: &M, mut runs: Vec<Vec<R>>, scratch: Vec<Vec<R>>) -> (ContactStats, Vec<Vec<R>>, Vec<Vec<R>>) {
+        let sim = &mut *self.sim;
         let full = self.full;
         let n = sim.particles.len();
         let ns = &mut sim.neighbors;
@@ -1158,15 +1195,15 @@ impl ModelVisitor for PairLoop<'_> {
         // the next store. After a rebuild (one run) or with a new split, the pieces are cut from one run by counting
         // the touching slots before each chunk (runs of an older split, e.g. another thread count, are joined first).
         let chunks = bounds.len() - 1;
-        let pieces_of_runs: Vec<(usize, usize, usize)> = if !resplit && ns.contacts.len() == chunks {
-            ns.contacts.iter().enumerate().map(|(r, run)| (r, 0, run.len())).collect()
+        let pieces_of_runs: Vec<(usize, usize, usize)> = if !resplit && runs.len() == chunks {
+            runs.iter().enumerate().map(|(r, run)| (r, 0, run.len())).collect()
         } else {
-            if ns.contacts.len() > 1 {
-                let mut joined = Vec::with_capacity(ns.contacts.iter().map(Vec::len).sum());
-                for run in std::mem::take(&mut ns.contacts) {
+            if runs.len() > 1 {
+                let mut joined = Vec::with_capacity(runs.iter().map(Vec::len).sum());
+                for run in std::mem::take(&mut runs) {
                     joined.extend(run);
                 }
-                ns.contacts = vec![joined];
+                runs = vec![joined];
             }
             let mut first = 0usize;
             bounds
@@ -1180,16 +1217,16 @@ impl ModelVisitor for PairLoop<'_> {
         };
         // Each chunk gets its slots' active flags, its piece of the histories and a buffer for the new run, and adds
         // forces into its own rows of the accumulated arrays and into its spill for partners beyond them.
-        let mut outputs = std::mem::take(&mut sim.contact_scratch);
+        let mut outputs = scratch;
         outputs.resize_with(chunks, Vec::new);
         let mut spill = std::mem::take(&mut sim.spill);
         spill.resize_with(chunks, Default::default);
-        let mut pieces: Vec<(usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)> = Vec::new();
+        let mut pieces: Vec<(usize, usize, &mut [bool], &[R], &mut Vec<R>, Accumulator)> = Vec::new();
         let mut rest_active: &mut [bool] = &mut ns.active;
         let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
         let mut offset = 0usize;
-        let store = &ns.contacts;
-        let empty: &[ContactState] = &[];
+        let store = &runs;
+        let empty: &[R] = &[];
         for ((((w, out), &(r, a, b)), s), &reach) in bounds.windows(2).zip(outputs.iter_mut()).zip(&pieces_of_runs).zip(spill.iter_mut()).zip(&ns.thread_spill) {
             let (lo, hi) = (ns.start[w[0]] as usize, ns.start[w[1]] as usize);
             debug_assert_eq!(lo, offset);
@@ -1221,7 +1258,7 @@ impl ModelVisitor for PairLoop<'_> {
         let moduli = sim.hertz_from_materials.then(|| ModulusTable::new(&sim.materials));
         let moduli = moduli.as_ref();
         let ctx = PairContext { model, moduli, tangential, p, dt, full, advance: self.advance };
-        let work = |(i0, i1, active, old, out, mut sum): (usize, usize, &mut [bool], &[ContactState], &mut Vec<ContactState>, Accumulator)|
+        let work = |(i0, i1, active, old, out, mut sum): (usize, usize, &mut [bool], &[R], &mut Vec<R>, Accumulator)|
          -> (ContactStats, Vec<[f64; 9]>) {
             sum.force.iter_mut().for_each(|f| *f = [0.0; 3]);
             sum.torque.iter_mut().for_each(|t| *t = [0.0; 3]);
@@ -1256,7 +1293,7 @@ impl ModelVisitor for PairLoop<'_> {
                             let dv_shift = image_motion[img].0;
                             let rate = -dot(add(sub(p.velocity[j], p.velocity[i]), dv_shift), d) / r2.sqrt();
                             let law = ModulusTable::law(moduli, model, p, i, j);
-                            st.normal_work += closing_work(&law, c, effective_mass(p, i, j), rate);
+                            st.normal_work += closing_work(&law, &c.state(), effective_mass(p, i, j), rate);
                             *a = false;
                         }
                         continue;
@@ -1286,8 +1323,7 @@ impl ModelVisitor for PairLoop<'_> {
         // The new runs are the store; the old runs are the next evaluation's buffers, unless they were cut for
         // another split (after a rebuild: one run of every history, which as chunk 0's buffer would keep room for
         // all of them beside the store).
-        let old = std::mem::replace(&mut sim.neighbors.contacts, outputs);
-        sim.contact_scratch = if old.len() == chunks { old } else { Vec::new() };
+        let spare = if runs.len() == chunks { runs } else { Vec::new() };
         let mut stats = ContactStats::default();
         let mut virial: Vec<[f64; 9]> = Vec::new();
         for (st, v) in parts {
@@ -1305,7 +1341,7 @@ impl ModelVisitor for PairLoop<'_> {
         if full {
             sim.particle_virial = virial;
         }
-        stats
+        (stats, outputs, spare)
     }
 }
 

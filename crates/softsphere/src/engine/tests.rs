@@ -378,18 +378,80 @@ fn threaded_force_loop_tracks_one_thread_through_rebuilds_and_thread_changes() {
                 assert!((a[k] - b[k]).abs() < 1e-12, "{plan:?}: particle {id} axis {k}: {} vs {}", a[k], b[k]);
             }
         }
-        let stored: usize = many.neighbors.contacts.iter().map(Vec::len).sum();
+        let stored = many.neighbors.contacts.total();
         assert_eq!(stored, contacts(&many), "{plan:?}: one history per touching slot");
         assert!(many.neighbors.consistent(), "{plan:?}");
         if many.threads > 1 {
             // A history moved from one chunk's run to another keeps the total but no longer fits the split that a
             // checkpoint stores with it: refused on loading.
             let mut moved = many.neighbors.clone();
-            let c = moved.contacts[1].pop().expect("contacts in the second chunk");
-            moved.contacts[0].push(c);
+            let PairHistories::Full(runs) = &mut moved.contacts else { panic!("a hysteretic law keeps its normal history") };
+            let c = runs[1].pop().expect("contacts in the second chunk");
+            runs[0].push(c);
             assert!(!moved.consistent(), "{plan:?}");
         }
     }
+}
+
+#[test]
+fn contact_records_follow_the_law_and_keep_their_springs() {
+    // Laws without a normal history keep 40-byte records, hysteretic laws the whole 56-byte state; a change of law
+    // mid-run converts the store, each contact keeping its tangential spring, overlap and force.
+    let (r, side) = (1e-3, 4usize);
+    let spacing = 2.0 * r * 0.998;
+    let edge = side as f64 * spacing;
+    let mut rng = generate::Rng::new(5);
+    let mut x = Vec::new();
+    let mut v = Vec::new();
+    for k in 0..side {
+        for j in 0..side {
+            for i in 0..side {
+                x.push([(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, (k as f64 + 0.5) * spacing]);
+                v.push([0.01 * rng.normal(), 0.01 * rng.normal(), 0.01 * rng.normal()]);
+            }
+        }
+    }
+    let n = x.len();
+    let domain = Domain::new(3, [0.0; 3], [edge; 3], [true, true, true]).unwrap();
+    let mut sim = Simulation::new(domain, LinearSpring { stiffness: 1e5 }.into(), 1e-7).unwrap();
+    sim.add_particles(&x, &vec![r; n], glass(), Some(&v), None, true).unwrap();
+    sim.set_tangential(Some(Tangential { stiffness: 3e4, friction: 0.5, damping: 0.0, damping_per_mass: 0.0 })).unwrap();
+    sim.run(20, 0, |_| true).unwrap();
+    let touching = |s: &Simulation| s.neighbors.active.iter().filter(|&&a| a).count();
+    assert_eq!(touching(&sim), 3 * n, "every lattice neighbour touches");
+    let PairHistories::Plain(runs) = &sim.neighbors.contacts else { panic!("a linear spring keeps plain records") };
+    let plain: Vec<PlainContact> = runs.concat();
+    assert_eq!(plain.len(), 3 * n);
+    assert!(plain.iter().all(|c| c.overlap > 0.0 && c.normal_force > 0.0) && plain.iter().any(|c| norm2(c.shear) > 0.0));
+    // Round trip through the full record: nothing of a plain record is lost.
+    let hysteretic = HystereticLinearSpring { k_load: 1e5, k_unload: 3e5 };
+    let full = sim.neighbors.contacts.clone().converted(true, hysteretic.new_history());
+    let PairHistories::Full(full_runs) = &full else { panic!("converted to full records") };
+    assert!(full_runs.concat().iter().zip(&plain).all(|(f, p)| f.shear == p.shear && f.overlap == p.overlap && f.normal_force == p.normal_force
+        && f.normal == hysteretic.new_history()));
+    assert_eq!(full.converted(false, NormalHistory::default()), sim.neighbors.contacts);
+    // The engine converts when the law changes; the converted contacts start on the new law's loading line.
+    let normal_sum = |s: &Simulation| -> f64 {
+        match &s.neighbors.contacts {
+            PairHistories::Full(runs) => runs.iter().flatten().map(|c| c.normal_force).sum(),
+            PairHistories::Plain(runs) => runs.iter().flatten().map(|c| c.normal_force).sum(),
+        }
+    };
+    let before = normal_sum(&sim);
+    sim.model = hysteretic.into();
+    sim.invalidate_forces();
+    sim.run(1, 0, |_| true).unwrap();
+    assert!(sim.neighbors.contacts.is_full());
+    // Same loading stiffness: the contacts push as hard as before (a history without k_U would push with none).
+    let after = normal_sum(&sim);
+    assert!((after - before).abs() < 0.01 * before, "sum of normal forces {before} -> {after} N");
+    assert_eq!(sim.neighbors.contacts.total(), touching(&sim));
+    assert!(sim.neighbors.consistent());
+    sim.model = LinearSpring { stiffness: 1e5 }.into();
+    sim.invalidate_forces();
+    sim.run(1, 0, |_| true).unwrap();
+    assert!(!sim.neighbors.contacts.is_full());
+    assert_eq!(sim.neighbors.contacts.total(), touching(&sim));
 }
 
 #[test]
