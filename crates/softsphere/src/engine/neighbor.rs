@@ -86,7 +86,8 @@ pub fn bin_cells(grid: &CellGrid, cells: &[u32]) -> Bins {
 pub struct NeighborList {
     pub start: Vec<u32>,
     pub partner: Vec<u32>,
-    pub image: Vec<Image>,
+    /// Image code (`Image.0`) the partner is seen at.
+    pub image: Vec<u8>,
 }
 
 /// Cells (with the image each is seen at) that can hold partners of any point of cell `c`. Cells are at least the
@@ -169,84 +170,177 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
     let sorted = bins.particles.iter().enumerate().all(|(k, &j)| j as usize == k);
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let n = positions.len();
-    let rows = |lo: usize, hi: usize| -> (Vec<u32>, Vec<u32>, Vec<Image>) {
-        let mut counts = Vec::with_capacity(hi - lo);
-        let mut partner = Vec::with_capacity(8 * (hi - lo));
-        let mut images = Vec::with_capacity(8 * (hi - lo));
-        let mut cells: Vec<(usize, Image)> = Vec::with_capacity(32);
-        // The stencil of the current cell as runs of particles: consecutive cells seen at the same image are one
-        // index range when the particles are sorted by cell (a row of three cells along x, usually), and cells
-        // numbered below the current one hold only lower indices, so they are left out. Same partners, same order
-        // as cell by cell, with a third of the loop overhead.
-        let mut runs: Vec<(usize, usize, usize, Image, Vec3)> = Vec::with_capacity(32);
-        let mut current = usize::MAX;
-        for i in lo..hi {
-            let xi = positions[i];
-            let c = cell_of_particle[i] as usize;
-            if c != current {
-                stencil(grid, domain, c, 2.0 * r_max + skin, &mut cells);
-                runs.clear();
-                for &(cell, image) in &cells {
-                    if sorted && cell < c {
-                        continue;
-                    }
-                    match runs.last_mut() {
-                        Some(run) if sorted && run.3 == image && run.2 + 1 == cell => {
-                            run.1 = bins.start[cell + 1] as usize;
-                            run.2 = cell;
-                        }
-                        _ => runs.push((bins.start[cell] as usize, bins.start[cell + 1] as usize, cell, image, domain.image_shift(image).0)),
-                    }
-                }
-                current = c;
-            }
-            let ri = radii[i];
-            let before = partner.len();
-            for &(first, last, _, image, shift) in &runs {
-                let (xs, ys, zs) = (xi[0] - shift[0], xi[1] - shift[1], xi[2] - shift[2]);
-                let mut check = |j: usize, xj: Vec3, rj: f64| {
-                    let (dx, dy, dz) = (xj[0] - xs, xj[1] - ys, xj[2] - zs);
-                    let reach = ri + rj + skin;
-                    if dx * dx + dy * dy + dz * dz < reach * reach && !exclude(i, j) {
-                        partner.push(j as u32);
-                        images.push(image);
-                    }
-                };
-                if sorted {
-                    // Particles in cell order: the run's members are its index range; skip the part up to i.
-                    let first = first.max(i + 1).min(last);
-                    for ((j, &xj), &rj) in (first..).zip(&positions[first..last]).zip(&radii[first..last]) {
-                        check(j, xj, rj);
-                    }
-                } else {
-                    for &j in &bins.particles[first..last] {
-                        let j = j as usize;
-                        if j > i {
-                            check(j, positions[j], radii[j]);
-                        }
-                    }
-                }
-            }
-            counts.push((partner.len() - before) as u32);
+    let ctx = RowsContext { domain, grid, positions, radii, skin, exclude: &exclude, cell_of_particle, bins: &bins, sorted, r_max };
+    let starts = |counts: &mut dyn Iterator<Item = u32>| -> Vec<u32> {
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0u32);
+        for c in counts {
+            start.push(start.last().unwrap() + c);
         }
-        (counts, partner, images)
+        start
     };
     let blocks = if threads > 1 && n > 4096 { 4 * threads } else { 1 };
-    let bounds: Vec<(usize, usize)> = (0..blocks).map(|b| (n * b / blocks, n * (b + 1) / blocks)).collect();
-    let parts: Vec<(Vec<u32>, Vec<u32>, Vec<Image>)> =
-        if blocks > 1 { bounds.par_iter().map(|&(lo, hi)| rows(lo, hi)).collect() } else { vec![rows(0, n)] };
-    let total: usize = parts.iter().map(|p| p.1.len()).sum();
-    let mut list = NeighborList { start: Vec::with_capacity(n + 1), partner: Vec::with_capacity(total), image: Vec::with_capacity(total) };
-    list.start.push(0);
-    for (counts, partner, images) in parts {
-        for c in counts {
-            let last = *list.start.last().unwrap();
-            list.start.push(last + c);
+    if blocks > 1 {
+        // Parallel blocks of rows write into one zeroed buffer, PER_ROW slots a row each (untouched pages cost no
+        // memory), and are then moved together in place: no second copy of the list, and nothing allocated by the
+        // worker threads (glibc would keep such blocks in their arenas once freed here: ~100 B a particle more at
+        // the next rebuild's peak). A block that needs more room sends the build to the serial path below.
+        const PER_ROW: usize = 8;
+        let bounds: Vec<(usize, usize)> = (0..blocks).map(|b| (n * b / blocks, n * (b + 1) / blocks)).collect();
+        let mut partner = vec![0u32; PER_ROW * n];
+        let mut image = vec![0u8; PER_ROW * n];
+        let mut pieces = Vec::with_capacity(blocks);
+        let (mut rest_p, mut rest_i) = (&mut partner[..], &mut image[..]);
+        for &(lo, hi) in &bounds {
+            let (p, tail_p) = std::mem::take(&mut rest_p).split_at_mut(PER_ROW * (hi - lo));
+            let (im, tail_i) = std::mem::take(&mut rest_i).split_at_mut(PER_ROW * (hi - lo));
+            (rest_p, rest_i) = (tail_p, tail_i);
+            pieces.push((lo, hi, Vec::with_capacity(hi - lo), Fixed(p, im, 0)));
         }
-        list.partner.extend(partner);
-        list.image.extend(images);
+        let built: Vec<(Option<Vec<u32>>, usize)> =
+            pieces.into_par_iter().map(|(lo, hi, counts, mut out)| (build_rows(&ctx, lo, hi, counts, &mut out), out.len())).collect();
+        if built.iter().all(|b| b.0.is_some()) {
+            let mut write = 0usize;
+            for (&(lo, _), &(_, used)) in bounds.iter().zip(&built) {
+                partner.copy_within(PER_ROW * lo..PER_ROW * lo + used, write);
+                image.copy_within(PER_ROW * lo..PER_ROW * lo + used, write);
+                write += used;
+            }
+            partner.truncate(write);
+            partner.shrink_to_fit();
+            image.truncate(write);
+            image.shrink_to_fit();
+            let start = starts(&mut built.into_iter().flat_map(|b| b.0.unwrap()));
+            return NeighborList { start, partner, image };
+        }
     }
-    list
+    let mut out = Growing(Vec::with_capacity(8 * n), Vec::with_capacity(8 * n));
+    let counts = build_rows(&ctx, 0, n, Vec::with_capacity(n), &mut out).expect("a growing buffer has room");
+    let start = starts(&mut counts.into_iter());
+    NeighborList { start, partner: out.0, image: out.1 }
+}
+
+/// Where rows write their partners and image codes: vectors that grow, or a fixed slice that reports when it is
+/// full.
+trait RowSink {
+    fn len(&self) -> usize;
+    /// false when there is no room (the entry is dropped).
+    fn push(&mut self, partner: u32, image: u8) -> bool;
+}
+
+struct Growing(Vec<u32>, Vec<u8>);
+
+impl RowSink for Growing {
+    #[inline]
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    #[inline]
+    fn push(&mut self, partner: u32, image: u8) -> bool {
+        self.0.push(partner);
+        self.1.push(image);
+        true
+    }
+}
+
+/// A block's part of one buffer, and how much of it is written.
+struct Fixed<'a>(&'a mut [u32], &'a mut [u8], usize);
+
+impl RowSink for Fixed<'_> {
+    #[inline]
+    fn len(&self) -> usize {
+        self.2
+    }
+    #[inline]
+    fn push(&mut self, partner: u32, image: u8) -> bool {
+        if self.2 == self.0.len() {
+            return false;
+        }
+        self.0[self.2] = partner;
+        self.1[self.2] = image;
+        self.2 += 1;
+        true
+    }
+}
+
+/// What the rows of a build read.
+struct RowsContext<'a, F> {
+    domain: &'a Domain,
+    grid: &'a CellGrid,
+    positions: &'a [Vec3],
+    radii: &'a [f64],
+    skin: f64,
+    exclude: &'a F,
+    cell_of_particle: &'a [u32],
+    bins: &'a Bins,
+    sorted: bool,
+    r_max: f64,
+}
+
+/// Rows lo..hi of the half list into `out`; their partner counts appended to `counts`. None when `out` ran out of
+/// room.
+fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo: usize, hi: usize, mut counts: Vec<u32>, out: &mut S) -> Option<Vec<u32>> {
+    let RowsContext { domain, grid, positions, radii, skin, exclude, cell_of_particle, bins, sorted, r_max } = *ctx;
+    let mut cells: Vec<(usize, Image)> = Vec::with_capacity(32);
+    // The stencil of the current cell as runs of particles: consecutive cells seen at the same image are one
+    // index range when the particles are sorted by cell (a row of three cells along x, usually), and cells
+    // numbered below the current one hold only lower indices, so they are left out. Same partners, same order
+    // as cell by cell, with a third of the loop overhead.
+    let mut runs: Vec<(usize, usize, usize, Image, Vec3)> = Vec::with_capacity(32);
+    let mut current = usize::MAX;
+    for i in lo..hi {
+        let xi = positions[i];
+        let c = cell_of_particle[i] as usize;
+        if c != current {
+            stencil(grid, domain, c, 2.0 * r_max + skin, &mut cells);
+            runs.clear();
+            for &(cell, image) in &cells {
+                if sorted && cell < c {
+                    continue;
+                }
+                match runs.last_mut() {
+                    Some(run) if sorted && run.3 == image && run.2 + 1 == cell => {
+                        run.1 = bins.start[cell + 1] as usize;
+                        run.2 = cell;
+                    }
+                    _ => runs.push((bins.start[cell] as usize, bins.start[cell + 1] as usize, cell, image, domain.image_shift(image).0)),
+                }
+            }
+            current = c;
+        }
+        let ri = radii[i];
+        let before = out.len();
+        let mut room = true;
+        for &(first, last, _, image, shift) in &runs {
+            let (xs, ys, zs) = (xi[0] - shift[0], xi[1] - shift[1], xi[2] - shift[2]);
+            let mut check = |j: usize, xj: Vec3, rj: f64| {
+                let (dx, dy, dz) = (xj[0] - xs, xj[1] - ys, xj[2] - zs);
+                let reach = ri + rj + skin;
+                if dx * dx + dy * dy + dz * dz < reach * reach && !exclude(i, j) {
+                    room &= out.push(j as u32, image.0);
+                }
+            };
+            if sorted {
+                // Particles in cell order: the run's members are its index range; skip the part up to i.
+                let first = first.max(i + 1).min(last);
+                for ((j, &xj), &rj) in (first..).zip(&positions[first..last]).zip(&radii[first..last]) {
+                    check(j, xj, rj);
+                }
+            } else {
+                for &j in &bins.particles[first..last] {
+                    let j = j as usize;
+                    if j > i {
+                        check(j, positions[j], radii[j]);
+                    }
+                }
+            }
+        }
+        if !room {
+            return None;
+        }
+        counts.push((out.len() - before) as u32);
+    }
+    Some(counts)
 }
 
 /// Each particle's cell, and the order that sorts particles by cell (for cache locality of the force loop).
@@ -305,6 +399,36 @@ mod tests {
                 .collect();
             got.sort();
             assert_eq!(got, brute_pairs(&domain, &x, &r, 0.05), "lees-edwards {le:?}");
+        }
+    }
+
+    #[test]
+    fn parallel_blocks_build_the_serial_list() {
+        // Enough particles for parallel blocks, sorted by cell as a rebuild leaves them; a small skin (rows fit the
+        // blocks' fixed room) and a large one (they do not: the serial path takes over). Same list either way.
+        let mut seed = 777u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let domain = Domain::new(3, [0.0; 3], [6.0, 5.0, 4.0], [true, true, false]).unwrap();
+        let x: Vec<Vec3> = (0..6000).map(|_| [6.0 * rnd(), 5.0 * rnd(), 4.0 * rnd()]).collect();
+        let r: Vec<f64> = (0..6000).map(|_| 0.08 + 0.04 * rnd()).collect();
+        for (skin, more_than_room) in [(0.02, false), (0.4, true)] {
+            let grid = CellGrid::new(&domain, 2.0 * 0.12 + skin).unwrap();
+            let (cells, order) = cell_order(&grid, &x);
+            let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
+            let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
+            let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+            let serial = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 1, Some(&sorted_cells));
+            let parallel = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells));
+            // The blocks have room for 8 partners a row on average.
+            let mean = serial.partner.len() as f64 / xs.len() as f64;
+            assert_eq!(mean > 8.0, more_than_room, "skin {skin}: {mean} partners a row");
+            assert!(serial.partner.len() > 1000);
+            assert_eq!(parallel.start, serial.start, "skin {skin}");
+            assert_eq!(parallel.partner, serial.partner, "skin {skin}");
+            assert_eq!(parallel.image, serial.image, "skin {skin}");
         }
     }
 }

@@ -151,9 +151,10 @@ pub struct Simulation {
     /// The next contact force and torque, accumulated here and swapped in (each chunk of rows owns its part).
     #[serde(skip)]
     accumulated: (Vec<Vec3>, Vec<Vec3>),
-    /// Per chunk of rows, force and torque on partners beyond its own rows (added after the parallel loop).
+    /// Per chunk of rows, force, torque and (observed steps) virial on partners beyond its own rows (added after the
+    /// parallel loop).
     #[serde(skip)]
-    spill: Vec<(Vec<Vec3>, Vec<Vec3>)>,
+    spill: Vec<(Vec<Vec3>, Vec<Vec3>, Vec<[f64; 9]>)>,
     /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
     #[serde(skip)]
     contact_scratch: PairHistories,
@@ -582,7 +583,7 @@ impl Simulation {
         self.neighbors = NeighborState {
             start: list.start,
             partner: list.partner,
-            image: list.image.iter().map(|im| im.0).collect(),
+            image: list.image,
             contacts,
             active,
             thread_bounds: Vec::new(),
@@ -949,9 +950,21 @@ struct Accumulator<'a> {
     torque: &'a mut [Vec3],
     spill_force: &'a mut [Vec3],
     spill_torque: &'a mut [Vec3],
+    /// Contact virial of the same rows and spill, N m (empty but on observed steps).
+    virial: &'a mut [[f64; 9]],
+    spill_virial: &'a mut [[f64; 9]],
 }
 
 impl Accumulator<'_> {
+    /// Adds to particle k's contact virial (observed steps only).
+    #[inline(always)]
+    fn add_virial(&mut self, k: usize, w: &[f64; 9]) {
+        let target = if k < self.end { &mut self.virial[k - self.first] } else { &mut self.spill_virial[k - self.end] };
+        for c in 0..9 {
+            target[c] += w[c];
+        }
+    }
+
     #[inline(always)]
     fn add(&mut self, k: usize, f: Vec3, t: Vec3) {
         if k < self.end {
@@ -1000,7 +1013,6 @@ fn touching_pair<M: NormalModel, R: Record>(
     kept: &mut Vec<R>,
     sum: &mut Accumulator,
     st: &mut ContactStats,
-    virial: &mut [[f64; 9]],
 ) {
     let p = ctx.p;
     let TouchingPair { i, j, d, r2, rsum, dv_shift, ky } = *pair;
@@ -1032,13 +1044,14 @@ fn touching_pair<M: NormalModel, R: Record>(
     sum.add(j, cf.on_j, cf.torque_j);
     if ctx.full {
         st.add_contact(d, cf.on_j, &cf, kin.overlap / (2.0 * ri.max(p.radius[j])), true);
+        let mut half = [0.0; 9];
         for a in 0..3 {
             for b in 0..3 {
-                let half = 0.5 * d[a] * cf.on_j[b];
-                virial[i][3 * a + b] += half;
-                virial[j][3 * a + b] += half;
+                half[3 * a + b] = 0.5 * d[a] * cf.on_j[b];
             }
         }
+        sum.add_virial(i, &half);
+        sum.add_virial(j, &half);
     } else {
         st.normal_work += cf.normal_work;
     }
@@ -1224,6 +1237,13 @@ impl PairLoop<'_> {
         let mut pieces: Vec<(usize, usize, &mut [bool], &[R], &mut Vec<R>, Accumulator)> = Vec::new();
         let mut rest_active: &mut [bool] = &mut ns.active;
         let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
+        // On observed steps each chunk adds the contact virial into its own rows of the particles' virial (and its
+        // spill), as it does forces: one array of n, not one per chunk.
+        if full {
+            sim.particle_virial.clear();
+            sim.particle_virial.resize(n, [0.0; 9]);
+        }
+        let mut rest_v: &mut [[f64; 9]] = if full { &mut sim.particle_virial } else { &mut [] };
         let mut offset = 0usize;
         let store = &runs;
         let empty: &[R] = &[];
@@ -1233,13 +1253,33 @@ impl PairLoop<'_> {
             let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
             let (force, tail_f) = std::mem::take(&mut rest_f).split_at_mut(w[1] - w[0]);
             let (torque, tail_t) = std::mem::take(&mut rest_t).split_at_mut(w[1] - w[0]);
-            (rest_active, rest_f, rest_t, offset) = (tail_a, tail_f, tail_t, hi);
+            let (virial, tail_v) = if full { std::mem::take(&mut rest_v).split_at_mut(w[1] - w[0]) } else { (&mut [][..], &mut [][..]) };
+            (rest_active, rest_f, rest_t, rest_v, offset) = (tail_a, tail_f, tail_t, tail_v, hi);
             s.0.clear();
             s.0.resize(reach, [0.0; 3]);
             s.1.clear();
             s.1.resize(reach, [0.0; 3]);
-            let sum = Accumulator { first: w[0], end: w[1], force, torque, spill_force: &mut s.0, spill_torque: &mut s.1 };
+            s.2.clear();
+            if full {
+                s.2.resize(reach, [0.0; 9]);
+            }
+            let sum = Accumulator {
+                first: w[0],
+                end: w[1],
+                force,
+                torque,
+                spill_force: &mut s.0,
+                spill_torque: &mut s.1,
+                virial,
+                spill_virial: &mut s.2,
+            };
             let old = if a == b { empty } else { &store[r][a..b] };
+            // About as many contacts as before: room for a few more without doubling the buffer. Reserved here, on
+            // the calling thread: a buffer a worker thread allocates comes from its own malloc arena, and the
+            // store it becomes is freed from this thread, where glibc keeps the memory rather than returning it
+            // (about 100 B a particle more at the peak with two threads).
+            out.clear();
+            out.reserve(old.len() + old.len() / 16 + 64);
             pieces.push((w[0], w[1], head_a, old, out, sum));
         }
         let start = &ns.start;
@@ -1259,18 +1299,14 @@ impl PairLoop<'_> {
         let moduli = moduli.as_ref();
         let ctx = PairContext { model, moduli, tangential, p, dt, full, advance: self.advance };
         let work = |(i0, i1, active, old, out, mut sum): (usize, usize, &mut [bool], &[R], &mut Vec<R>, Accumulator)|
-         -> (ContactStats, Vec<[f64; 9]>) {
+         -> ContactStats {
             sum.force.iter_mut().for_each(|f| *f = [0.0; 3]);
             sum.torque.iter_mut().for_each(|t| *t = [0.0; 3]);
             let mut st = ContactStats::default();
-            let mut virial: Vec<[f64; 9]> = if full { vec![[0.0; 9]; n] } else { Vec::new() };
             let base = start[i0] as usize;
             // Pushed to through a local handle: the chunks' Vec headers share a cache line, and a length written
             // there on every push would bounce that line between the threads.
             let mut kept = std::mem::take(out);
-            kept.clear();
-            // About as many contacts as before: room for a few more without doubling the buffer.
-            kept.reserve(old.len() + old.len() / 16 + 64);
             let mut old = old.iter();
             // Most listed pairs do not touch: the scan keeps the row's slices and the particle arrays in registers
             // (slices taken here, not re-read through the list on every pair).
@@ -1300,14 +1336,14 @@ impl PairLoop<'_> {
                     }
                     let (dv_shift, ky) = image_motion[img];
                     let pair = TouchingPair { i, j, d, r2, rsum, dv_shift, ky };
-                    touching_pair(&ctx, &pair, previous, a, &mut kept, &mut sum, &mut st, &mut virial);
+                    touching_pair(&ctx, &pair, previous, a, &mut kept, &mut sum, &mut st);
                 }
             }
             debug_assert!(old.next().is_none(), "a stored history was not read");
             *out = kept;
-            (st, virial)
+            st
         };
-        let parts: Vec<(ContactStats, Vec<[f64; 9]>)> = if pieces.len() == 1 {
+        let parts: Vec<ContactStats> = if pieces.len() == 1 {
             vec![work(pieces.pop().unwrap())]
         } else {
             pieces.into_par_iter().map(work).collect()
@@ -1318,6 +1354,12 @@ impl PairLoop<'_> {
                 add_assign(&mut sim.accumulated.0[w[1] + k], *f);
                 add_assign(&mut sim.accumulated.1[w[1] + k], *t);
             }
+            for (k, v) in s.2.iter().enumerate() {
+                let target = &mut sim.particle_virial[w[1] + k];
+                for c in 0..9 {
+                    target[c] += v[c];
+                }
+            }
         }
         sim.spill = spill;
         // The new runs are the store; the old runs are the next evaluation's buffers, unless they were cut for
@@ -1325,21 +1367,8 @@ impl PairLoop<'_> {
         // all of them beside the store).
         let spare = if runs.len() == chunks { runs } else { Vec::new() };
         let mut stats = ContactStats::default();
-        let mut virial: Vec<[f64; 9]> = Vec::new();
-        for (st, v) in parts {
+        for st in parts {
             stats = stats.merged(&st);
-            if virial.is_empty() {
-                virial = v;
-            } else {
-                for (acc, x) in virial.iter_mut().zip(&v) {
-                    for c in 0..9 {
-                        acc[c] += x[c];
-                    }
-                }
-            }
-        }
-        if full {
-            sim.particle_virial = virial;
         }
         (stats, outputs, spare)
     }
