@@ -678,18 +678,16 @@ impl Simulation {
         let (fc, tc, mass, inv_m, inv_i, frozen) = (&p.contact_force, &p.contact_torque, &p.mass, &p.inv_mass, &p.inv_inertia, &p.frozen);
         let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (f64, f64, f64, f64, Option<usize>) {
             let (mut w_c, mut w_g, mut w_b, mut d2) = (0.0, 0.0, 0.0, 0.0f64);
-            let mut bad = None;
             let base = ci * CHUNK;
             let r = base..base + xs.len();
             let (fc, tc, mass, inv_m, inv_i, frozen) = (&fc[r.clone()], &tc[r.clone()], &mass[r.clone()], &inv_m[r.clone()], &inv_i[r.clone()], &frozen[r.clone()]);
-            let built = if has_built { &built[r] } else { &[][..] };
-            for o in 0..xs.len() {
-                let (f, t) = (fc[o], tc[o]);
-                let (v, w) = (&mut vs[o], &mut ws[o]);
-                if frozen[o] {
+            let state = xs.iter_mut().zip(vs.iter_mut()).zip(ws.iter_mut());
+            let given = fc.iter().zip(tc).zip(mass).zip(inv_m).zip(inv_i).zip(frozen);
+            for ((((((&f, &t), &mass), &inv_m), &inv_i), &frozen), ((x, v), w)) in given.zip(state) {
+                if frozen {
                     w_b += (dot(f, *v) + dot(t, *w)) * half;
                 } else {
-                    let (hm, hi) = (half * inv_m[o], half * inv_i[o]);
+                    let (hm, hi) = (half * inv_m, half * inv_i);
                     let v1 = [v[0] + f[0] * hm + g[0] * half, v[1] + f[1] * hm + g[1] * half, v[2] + f[2] * hm + g[2] * half];
                     let mut w1 = [w[0] + t[0] * hi, w[1] + t[1] * hi, w[2] + t[2] * hi];
                     if planar {
@@ -700,22 +698,40 @@ impl Simulation {
                     let vm = [v[0] + v1[0], v[1] + v1[1], v[2] + v1[2]];
                     let wm = [w[0] + w1[0], w[1] + w1[1], w[2] + w1[2]];
                     w_c += (dot(f, vm) + dot(t, wm)) * (0.5 * half);
-                    w_g += mass[o] * dot(g, vm) * (0.5 * half);
-                    if !(v1[0] + v1[1] + v1[2] + w1[0] + w1[1] + w1[2]).is_finite() && bad.is_none() {
-                        bad = Some(base + o);
-                    }
+                    w_g += mass * dot(g, vm) * (0.5 * half);
                     *v = v1;
                     *w = w1;
                 }
                 if drift {
-                    let x = &mut xs[o];
-                    let v = vs[o];
+                    let v = *v;
                     x[0] += v[0] * dt;
                     x[1] += v[1] * dt;
                     x[2] += v[2] * dt;
-                    d2 = d2.max(if has_built { norm2(sub(*x, built[o])) } else { f64::INFINITY });
                 }
             }
+            if drift {
+                d2 = if has_built {
+                    // A compare, not f64::max, whose NaN handling chains several instructions per particle (same
+                    // result: a squared distance is NaN only with a position the kick then reports).
+                    let mut m = 0.0f64;
+                    for (x, b) in xs.iter().zip(&built[r]) {
+                        let d = norm2(sub(*x, *b));
+                        if d > m {
+                            m = d;
+                        }
+                    }
+                    m
+                } else {
+                    f64::INFINITY
+                };
+            }
+            // A velocity that is not finite makes the work of its force (or of gravity) not finite: only then is
+            // the chunk searched for the first such particle.
+            let bad = if (w_c + w_g).is_finite() {
+                None
+            } else {
+                (0..xs.len()).find(|&o| !frozen[o] && !(vs[o][0] + vs[o][1] + vs[o][2] + ws[o][0] + ws[o][1] + ws[o][2]).is_finite()).map(|o| base + o)
+            };
             (w_c, w_g, w_b, d2, bad)
         };
         let parts: Vec<(f64, f64, f64, f64, Option<usize>)> = if self.threads > 1 && p.position.len() > CHUNK {
