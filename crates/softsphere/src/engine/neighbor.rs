@@ -143,6 +143,25 @@ fn stencil(grid: &CellGrid, domain: &Domain, c: usize, cut: f64, out: &mut Vec<(
     }
 }
 
+/// For a cell whose 3 x 3 x 3 block lies inside the grid along every axis (no periodic wrap, so no image, and no
+/// sheared crossing), the range of neighbour offsets along each axis: -1..=1, or 0..=0 along an axis one cell
+/// thick that is not periodic (z of a 2D run). None for cells at a face, which take the stencil.
+fn interior_offsets(grid: &CellGrid, domain: &Domain, c: usize) -> Option<[(isize, isize); 3]> {
+    let n = grid.n;
+    let cc = [c % n[0], (c / n[0]) % n[1], c / (n[0] * n[1])];
+    let mut out = [(0isize, 0isize); 3];
+    for a in 0..3 {
+        out[a] = if n[a] == 1 && !domain.periodic[a] {
+            (0, 0)
+        } else if cc[a] >= 1 && cc[a] + 1 < n[a] {
+            (-1, 1)
+        } else {
+            return None;
+        };
+    }
+    Some(out)
+}
+
 /// Builds the half list of pairs closer than r_i + r_j + skin. `exclude(i, j)` drops pairs (e.g. frozen-frozen).
 /// Fastest when particles are sorted by cell (consecutive particles then share their cell's stencil). With
 /// `threads > 1` the rows are built in parallel blocks and joined in order, so the list is the same.
@@ -292,21 +311,42 @@ fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo:
         let xi = positions[i];
         let c = cell_of_particle[i] as usize;
         if c != current {
-            stencil(grid, domain, c, 2.0 * r_max + skin, &mut cells);
             runs.clear();
-            for &(cell, image) in &cells {
-                if sorted && cell < c {
-                    continue;
-                }
-                match runs.last_mut() {
-                    Some(run) if sorted && run.3 == image && run.2 + 1 == cell => {
-                        run.1 = bins.start[cell + 1] as usize;
-                        run.2 = cell;
+            current = c;
+            match if sorted { interior_offsets(grid, domain, c) } else { None } {
+                Some(offsets) => {
+                    // Away from the box's faces (most cells): the forward rows of the 3 x 3 x 3 block, each one index
+                    // range, straight from the cell numbers (the runs the stencil below would give, unmerged).
+                    let (nx, nxy) = (grid.n[0] as isize, (grid.n[0] * grid.n[1]) as isize);
+                    let (x_lo, x_hi) = offsets[0];
+                    for dz in offsets[2].0..=offsets[2].1 {
+                        for dy in offsets[1].0..=offsets[1].1 {
+                            let base = c as isize + dy * nx + dz * nxy;
+                            let (first, last) = (if (dz, dy) == (0, 0) { base } else { base + x_lo }, base + x_hi);
+                            if last < c as isize {
+                                continue;
+                            }
+                            let (first, last) = (first as usize, last as usize);
+                            runs.push((bins.start[first] as usize, bins.start[last + 1] as usize, last, Image::ZERO, [0.0; 3]));
+                        }
                     }
-                    _ => runs.push((bins.start[cell] as usize, bins.start[cell + 1] as usize, cell, image, domain.image_shift(image).0)),
+                }
+                None => {
+                    stencil(grid, domain, c, 2.0 * r_max + skin, &mut cells);
+                    for &(cell, image) in &cells {
+                        if sorted && cell < c {
+                            continue;
+                        }
+                        match runs.last_mut() {
+                            Some(run) if sorted && run.3 == image && run.2 + 1 == cell => {
+                                run.1 = bins.start[cell + 1] as usize;
+                                run.2 = cell;
+                            }
+                            _ => runs.push((bins.start[cell] as usize, bins.start[cell + 1] as usize, cell, image, domain.image_shift(image).0)),
+                        }
+                    }
                 }
             }
-            current = c;
         }
         let ri = radii[i];
         let before = out.len();
@@ -399,6 +439,49 @@ mod tests {
                 .collect();
             got.sort();
             assert_eq!(got, brute_pairs(&domain, &x, &r, 0.05), "lees-edwards {le:?}");
+            // Sorted by cell, as a rebuild leaves them (the interior cells then take the direct runs).
+            let (cells, order) = cell_order(&grid, &x);
+            let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
+            let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
+            let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells));
+            assert_eq!(listed_pairs(&list), brute_pairs(&domain, &xs, &rs, 0.05), "sorted, lees-edwards {le:?}");
+        }
+    }
+
+    fn listed_pairs(list: &NeighborList) -> Vec<(usize, usize)> {
+        let mut got: Vec<(usize, usize)> = (0..list.start.len() - 1)
+            .flat_map(|i| (list.start[i]..list.start[i + 1]).map(move |k| (i, k)))
+            .map(|(i, k)| (i, list.partner[k as usize] as usize))
+            .collect();
+        got.sort();
+        got
+    }
+
+    #[test]
+    fn sorted_2d_and_closed_boxes_find_the_brute_force_pairs() {
+        // Interior cells build their rows from the cell numbers; faces, a closed box and 2D take the stencil.
+        let mut seed = 99u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (dimension, periodic) in [(2, [true, false, false]), (3, [false, false, false]), (3, [true, true, true])] {
+            let upper = [5.0, 4.0, if dimension == 3 { 3.0 } else { 1.0 }];
+            let domain = Domain::new(dimension, [0.0; 3], upper, periodic).unwrap();
+            let x: Vec<Vec3> = (0..400)
+                .map(|_| [upper[0] * rnd(), upper[1] * rnd(), if dimension == 3 { upper[2] * rnd() } else { 0.0 }])
+                .collect();
+            let r: Vec<f64> = (0..400).map(|_| 0.1 + 0.1 * rnd()).collect();
+            let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
+            let (cells, order) = cell_order(&grid, &x);
+            let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
+            let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
+            let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells));
+            let expected = brute_pairs(&domain, &xs, &rs, 0.05);
+            assert!(expected.len() > 100, "{dimension}D {periodic:?}: {} pairs", expected.len());
+            assert_eq!(listed_pairs(&list), expected, "{dimension}D {periodic:?}");
         }
     }
 
