@@ -760,7 +760,7 @@ impl Simulation {
 
     /// Advances `steps` velocity-Verlet steps. `on_progress(sim)` is called every `report_every` steps and after
     /// the last; returning false stops the run after that step.
-    pub fn run<F: FnMut(&Simulation) -> bool>(&mut self, steps: u64, report_every: u64, on_progress: F) -> std::result::Result<(), RunError> {
+    pub fn run<F: FnMut(&Simulation) -> bool + Send>(&mut self, steps: u64, report_every: u64, on_progress: F) -> std::result::Result<(), RunError> {
         if !self.forces_valid {
             self.compute_forces()?;
             if !self.ledger.started {
@@ -769,7 +769,15 @@ impl Simulation {
         }
         let clock = Instant::now();
         let before = self.timings;
-        let result = self.run_steps(steps, report_every, on_progress);
+        let result = if self.threads > 1 {
+            // The whole run on one of rayon's worker threads: each parallel region is then started by a worker,
+            // which begins its share at once and takes the others' if they are slow to wake, where a region started
+            // from outside the pool waits for the workers to wake and then for itself to be woken (tens of
+            // microseconds each, several times a step).
+            rayon::scope(|_| self.run_steps(steps, report_every, on_progress))
+        } else {
+            self.run_steps(steps, report_every, on_progress)
+        };
         // Phases are counted wherever they run (the setup evaluation above and observe() too); `other` is the rest
         // of the stepping itself.
         let t = &mut self.timings;
