@@ -418,11 +418,7 @@ mod tests {
     #[test]
     fn cell_list_finds_the_same_pairs_as_brute_force() {
         // a pseudo-random gas in a periodic box with one fixed axis, with and without Lees-Edwards shift
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(12345);
         for le in [None, Some(0.37)] {
             let mut domain = Domain::new(3, [0.0; 3], [4.0, 3.0, 5.0], [true, true, false]).unwrap();
             if let Some(off) = le {
@@ -433,20 +429,27 @@ mod tests {
             let r: Vec<f64> = (0..300).map(|_| 0.1 + 0.1 * rnd()).collect();
             let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
             let list = build(&domain, &grid, &x, &r, 0.05, |_, _| false, 2, None);
-            let mut got: Vec<(usize, usize)> = (0..x.len())
-                .flat_map(|i| (list.start[i]..list.start[i + 1]).map(move |k| (i, k)))
-                .map(|(i, k)| (i, list.partner[k as usize] as usize))
-                .collect();
-            got.sort();
-            assert_eq!(got, brute_pairs(&domain, &x, &r, 0.05), "lees-edwards {le:?}");
+            assert_eq!(listed_pairs(&list), brute_pairs(&domain, &x, &r, 0.05), "lees-edwards {le:?}");
             // Sorted by cell, as a rebuild leaves them (the interior cells then take the direct runs).
-            let (cells, order) = cell_order(&grid, &x);
-            let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
-            let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
-            let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+            let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
             let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells));
             assert_eq!(listed_pairs(&list), brute_pairs(&domain, &xs, &rs, 0.05), "sorted, lees-edwards {le:?}");
         }
+    }
+
+    /// A reproducible uniform generator on [0, 1).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Positions, radii and cells sorted by cell, as a rebuild leaves them.
+    fn sorted_by_cell(grid: &CellGrid, x: &[Vec3], r: &[f64]) -> (Vec<Vec3>, Vec<f64>, Vec<u32>) {
+        let (cells, order) = cell_order(grid, x);
+        let pick = |k: &u32| *k as usize;
+        (order.iter().map(|k| x[pick(k)]).collect(), order.iter().map(|k| r[pick(k)]).collect(), order.iter().map(|k| cells[pick(k)]).collect())
     }
 
     fn listed_pairs(list: &NeighborList) -> Vec<(usize, usize)> {
@@ -461,11 +464,7 @@ mod tests {
     #[test]
     fn sorted_2d_and_closed_boxes_find_the_brute_force_pairs() {
         // Interior cells build their rows from the cell numbers; faces, a closed box and 2D take the stencil.
-        let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(99);
         for (dimension, periodic) in [(2, [true, false, false]), (3, [false, false, false]), (3, [true, true, true])] {
             let upper = [5.0, 4.0, if dimension == 3 { 3.0 } else { 1.0 }];
             let domain = Domain::new(dimension, [0.0; 3], upper, periodic).unwrap();
@@ -474,10 +473,7 @@ mod tests {
                 .collect();
             let r: Vec<f64> = (0..400).map(|_| 0.1 + 0.1 * rnd()).collect();
             let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
-            let (cells, order) = cell_order(&grid, &x);
-            let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
-            let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
-            let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+            let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
             let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells));
             let expected = brute_pairs(&domain, &xs, &rs, 0.05);
             assert!(expected.len() > 100, "{dimension}D {periodic:?}: {} pairs", expected.len());
@@ -489,20 +485,13 @@ mod tests {
     fn parallel_blocks_build_the_serial_list() {
         // Enough particles for parallel blocks, sorted by cell as a rebuild leaves them; a small skin (rows fit the
         // blocks' fixed room) and a large one (they do not: the serial path takes over). Same list either way.
-        let mut seed = 777u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(777);
         let domain = Domain::new(3, [0.0; 3], [6.0, 5.0, 4.0], [true, true, false]).unwrap();
         let x: Vec<Vec3> = (0..6000).map(|_| [6.0 * rnd(), 5.0 * rnd(), 4.0 * rnd()]).collect();
         let r: Vec<f64> = (0..6000).map(|_| 0.08 + 0.04 * rnd()).collect();
         for (skin, more_than_room) in [(0.02, false), (0.4, true)] {
             let grid = CellGrid::new(&domain, 2.0 * 0.12 + skin).unwrap();
-            let (cells, order) = cell_order(&grid, &x);
-            let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
-            let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
-            let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
+            let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
             let serial = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 1, Some(&sorted_cells));
             let parallel = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells));
             // The blocks have room for 8 partners a row on average.

@@ -2,7 +2,7 @@
 
 use super::*;
 use super::generate;
-use super::vec3::{dot, norm2, scale, sub};
+use super::vec3::{dot, norm2, scale, sub, Vec3};
 use crate::contact::*;
 use crate::impact::{impact, Method};
 use crate::material::Material;
@@ -310,6 +310,25 @@ fn stress_virial_balances_gravity_moment_in_a_settled_column() {
     assert!((carried - weight).abs() < 1e-5 * weight, "walls carry {carried} of the weight {weight}");
 }
 
+/// A simple-cubic lattice of side^3 spheres of radius r, every neighbour overlapping by 0.2 % of the diameter, each
+/// site moved by up to +-jitter/2 per axis, random normal velocities times `speed` (m/s): positions, velocities and
+/// the edge of the periodic box that holds it (m).
+fn pressed_cubic_lattice(r: f64, side: usize, seed: u64, jitter: f64, speed: f64) -> (Vec<Vec3>, Vec<Vec3>, f64) {
+    let spacing = 2.0 * r * 0.998;
+    let mut rng = generate::Rng::new(seed);
+    let (mut x, mut v) = (Vec::new(), Vec::new());
+    for k in 0..side {
+        for j in 0..side {
+            for i in 0..side {
+                let shift = |rng: &mut generate::Rng| if jitter > 0.0 { jitter * (rng.uniform() - 0.5) } else { 0.0 };
+                x.push([(i as f64 + 0.5) * spacing + shift(&mut rng), (j as f64 + 0.5) * spacing + shift(&mut rng), (k as f64 + 0.5) * spacing + shift(&mut rng)]);
+                v.push([speed * rng.normal(), speed * rng.normal(), speed * rng.normal()]);
+            }
+        }
+    }
+    (x, v, side as f64 * spacing)
+}
+
 #[test]
 fn restart_continues_bit_for_bit() {
     let model: AnyNormalModel = HystereticLinearSpring { k_load: 2e5, k_unload: 5e5 }.into();
@@ -332,21 +351,8 @@ fn threaded_force_loop_tracks_one_thread_through_rebuilds_and_thread_changes() {
     // trajectory to rounding over a short run, and each carries exactly the one-thread contact set.
     let model: AnyNormalModel = HystereticLinearSpring { k_load: 2e5, k_unload: 5e5 }.into();
     // A pressed simple-cubic lattice (every neighbour touching), shaken by random velocities, fully periodic.
-    let (r, side) = (1e-3, 7usize);
-    let spacing = 2.0 * r * 0.998;
-    let edge = side as f64 * spacing;
-    let mut rng = generate::Rng::new(21);
-    let mut x = Vec::new();
-    let mut v = Vec::new();
-    for k in 0..side {
-        for j in 0..side {
-            for i in 0..side {
-                let jitter = |rng: &mut generate::Rng| 1e-3 * r * (rng.uniform() - 0.5);
-                x.push([(i as f64 + 0.5) * spacing + jitter(&mut rng), (j as f64 + 0.5) * spacing + jitter(&mut rng), (k as f64 + 0.5) * spacing + jitter(&mut rng)]);
-                v.push([rng.normal(), rng.normal(), rng.normal()]);
-            }
-        }
-    }
+    let r = 1e-3;
+    let (x, v, edge) = pressed_cubic_lattice(r, 7, 21, 1e-3 * r, 1.0);
     let n = x.len();
     let make = || {
         let domain = Domain::new(3, [0.0; 3], [edge; 3], [true, true, true]).unwrap();
@@ -397,20 +403,8 @@ fn threaded_force_loop_tracks_one_thread_through_rebuilds_and_thread_changes() {
 fn contact_records_follow_the_law_and_keep_their_springs() {
     // Laws without a normal history keep 40-byte records, hysteretic laws the whole 56-byte state; a change of law
     // mid-run converts the store, each contact keeping its tangential spring, overlap and force.
-    let (r, side) = (1e-3, 4usize);
-    let spacing = 2.0 * r * 0.998;
-    let edge = side as f64 * spacing;
-    let mut rng = generate::Rng::new(5);
-    let mut x = Vec::new();
-    let mut v = Vec::new();
-    for k in 0..side {
-        for j in 0..side {
-            for i in 0..side {
-                x.push([(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, (k as f64 + 0.5) * spacing]);
-                v.push([0.01 * rng.normal(), 0.01 * rng.normal(), 0.01 * rng.normal()]);
-            }
-        }
-    }
+    let r = 1e-3;
+    let (x, v, edge) = pressed_cubic_lattice(r, 4, 5, 0.0, 0.01);
     let n = x.len();
     let domain = Domain::new(3, [0.0; 3], [edge; 3], [true, true, true]).unwrap();
     let mut sim = Simulation::new(domain, LinearSpring { stiffness: 1e5 }.into(), 1e-7).unwrap();
