@@ -106,11 +106,36 @@ impl Record for PlainContact {
 /// The histories of the touching pairs of a neighbour list, in slot order, as runs (one per force-loop chunk), in
 /// the record their law needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", from = "StoredHistories")]
 pub enum PairHistories {
     /// With the normal model's history (hysteretic laws).
     Full(Vec<Vec<ContactState>>),
     Plain(Vec<Vec<PlainContact>>),
+}
+
+/// What a checkpoint holds: the tagged runs, or (checkpoints written before the plain records) bare runs of whole
+/// states, which the first evaluation converts for a law without history.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum StoredHistories {
+    Tagged(TaggedHistories),
+    Bare(Vec<Vec<ContactState>>),
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TaggedHistories {
+    Full(Vec<Vec<ContactState>>),
+    Plain(Vec<Vec<PlainContact>>),
+}
+
+impl From<StoredHistories> for PairHistories {
+    fn from(s: StoredHistories) -> Self {
+        match s {
+            StoredHistories::Tagged(TaggedHistories::Full(runs)) | StoredHistories::Bare(runs) => PairHistories::Full(runs),
+            StoredHistories::Tagged(TaggedHistories::Plain(runs)) => PairHistories::Plain(runs),
+        }
+    }
 }
 
 impl Default for PairHistories {
@@ -234,11 +259,13 @@ pub fn contact_force<M: NormalModel>(
             // 1 / |s|^2 from the stored spring alone: computed while the normal is still being found, it keeps a
             // division off the chain that follows the normal.
             let inv_len2 = 1.0 / s_len2;
+            // (A spring so short that 1/|s|^2 overflows, under 1e-154 m, takes the division.)
+            let inv_len2 = if inv_len2.is_finite() { inv_len2 } else { 0.0 };
             let sn = dot(s, n);
             s = sub(s, scale(n, sn));
             // Restore the length: factor sqrt(1 / (1 - x)) with x = sin^2 of the turn since the last step. The turn
             // of one step is tiny, where the series (error < x^5 / 4 < 3e-21) saves the square root.
-            let x = sn * sn * inv_len2;
+            let x = if inv_len2 > 0.0 { sn * sn * inv_len2 } else { sn * sn / s_len2 };
             let factor = if x < 1e-4 {
                 1.0 + x * (0.5 + x * (0.375 + x * (0.3125 + x * 0.2734375)))
             } else if x < 1.0 {

@@ -174,6 +174,7 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
     exclude: F,
     threads: usize,
     cells: Option<&[u32]>,
+    expected_pairs: usize,
 ) -> NeighborList {
     use rayon::prelude::*;
     // `cells`: each particle's cell when the caller has it already (the rebuild sorts by it).
@@ -200,19 +201,20 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
     };
     let blocks = if threads > 1 && n > 4096 { 4 * threads } else { 1 };
     if blocks > 1 {
-        // Parallel blocks of rows write into one zeroed buffer, PER_ROW slots a row each (untouched pages cost no
+        // Parallel blocks of rows write into one zeroed buffer, `per_row` slots a row each (untouched pages cost no
         // memory), and are then moved together in place: no second copy of the list, and nothing allocated by the
         // worker threads (glibc would keep such blocks in their arenas once freed here: ~100 B a particle more at
-        // the next rebuild's peak). A block that needs more room sends the build to the serial path below.
-        const PER_ROW: usize = 8;
+        // the next rebuild's peak). Room for twice the partners a row of the last list (`expected_pairs`), at least
+        // 8; a block that needs more sends the build to the serial path below.
+        let per_row = (2 * expected_pairs / n.max(1) + 2).max(8);
         let bounds: Vec<(usize, usize)> = (0..blocks).map(|b| (n * b / blocks, n * (b + 1) / blocks)).collect();
-        let mut partner = vec![0u32; PER_ROW * n];
-        let mut image = vec![0u8; PER_ROW * n];
+        let mut partner = vec![0u32; per_row * n];
+        let mut image = vec![0u8; per_row * n];
         let mut pieces = Vec::with_capacity(blocks);
         let (mut rest_p, mut rest_i) = (&mut partner[..], &mut image[..]);
         for &(lo, hi) in &bounds {
-            let (p, tail_p) = std::mem::take(&mut rest_p).split_at_mut(PER_ROW * (hi - lo));
-            let (im, tail_i) = std::mem::take(&mut rest_i).split_at_mut(PER_ROW * (hi - lo));
+            let (p, tail_p) = std::mem::take(&mut rest_p).split_at_mut(per_row * (hi - lo));
+            let (im, tail_i) = std::mem::take(&mut rest_i).split_at_mut(per_row * (hi - lo));
             (rest_p, rest_i) = (tail_p, tail_i);
             pieces.push((lo, hi, Vec::with_capacity(hi - lo), Fixed(p, im, 0)));
         }
@@ -221,8 +223,8 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
         if built.iter().all(|b| b.0.is_some()) {
             let mut write = 0usize;
             for (&(lo, _), &(_, used)) in bounds.iter().zip(&built) {
-                partner.copy_within(PER_ROW * lo..PER_ROW * lo + used, write);
-                image.copy_within(PER_ROW * lo..PER_ROW * lo + used, write);
+                partner.copy_within(per_row * lo..per_row * lo + used, write);
+                image.copy_within(per_row * lo..per_row * lo + used, write);
                 write += used;
             }
             partner.truncate(write);
@@ -233,10 +235,14 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
             return NeighborList { start, partner, image };
         }
     }
-    let mut out = Growing(Vec::with_capacity(8 * n), Vec::with_capacity(8 * n));
+    let room = if expected_pairs > 0 { expected_pairs + expected_pairs / 8 + 64 } else { 8 * n };
+    let mut out = Growing(Vec::with_capacity(room), Vec::with_capacity(room));
     let counts = build_rows(&ctx, 0, n, Vec::with_capacity(n), &mut out).expect("a growing buffer has room");
     let start = starts(&mut counts.into_iter());
-    NeighborList { start, partner: out.0, image: out.1 }
+    let Growing(mut partner, mut image) = out;
+    partner.shrink_to_fit();
+    image.shrink_to_fit();
+    NeighborList { start, partner, image }
 }
 
 /// Where rows write their partners and image codes: vectors that grow, or a fixed slice that reports when it is
@@ -428,11 +434,11 @@ mod tests {
             let x: Vec<Vec3> = (0..300).map(|_| [4.0 * rnd(), 3.0 * rnd(), 5.0 * rnd()]).collect();
             let r: Vec<f64> = (0..300).map(|_| 0.1 + 0.1 * rnd()).collect();
             let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
-            let list = build(&domain, &grid, &x, &r, 0.05, |_, _| false, 2, None);
+            let list = build(&domain, &grid, &x, &r, 0.05, |_, _| false, 2, None, 0);
             assert_eq!(listed_pairs(&list), brute_pairs(&domain, &x, &r, 0.05), "lees-edwards {le:?}");
             // Sorted by cell, as a rebuild leaves them (the interior cells then take the direct runs).
             let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
-            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells));
+            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells), 0);
             assert_eq!(listed_pairs(&list), brute_pairs(&domain, &xs, &rs, 0.05), "sorted, lees-edwards {le:?}");
         }
     }
@@ -474,7 +480,7 @@ mod tests {
             let r: Vec<f64> = (0..400).map(|_| 0.1 + 0.1 * rnd()).collect();
             let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
             let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
-            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells));
+            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells), 0);
             let expected = brute_pairs(&domain, &xs, &rs, 0.05);
             assert!(expected.len() > 100, "{dimension}D {periodic:?}: {} pairs", expected.len());
             assert_eq!(listed_pairs(&list), expected, "{dimension}D {periodic:?}");
@@ -492,8 +498,11 @@ mod tests {
         for (skin, more_than_room) in [(0.02, false), (0.4, true)] {
             let grid = CellGrid::new(&domain, 2.0 * 0.12 + skin).unwrap();
             let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
-            let serial = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 1, Some(&sorted_cells));
-            let parallel = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells));
+            let serial = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 1, Some(&sorted_cells), 0);
+            let parallel = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells), 0);
+            // With the last list's size as a hint the blocks have room for the long rows too.
+            let hinted = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells), serial.partner.len());
+            assert_eq!((&hinted.start, &hinted.partner, &hinted.image), (&serial.start, &serial.partner, &serial.image), "skin {skin}, hinted");
             // The blocks have room for 8 partners a row on average.
             let mean = serial.partner.len() as f64 / xs.len() as f64;
             assert_eq!(mean > 8.0, more_than_room, "skin {skin}: {mean} partners a row");

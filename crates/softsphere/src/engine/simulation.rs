@@ -158,6 +158,9 @@ pub struct Simulation {
     /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
     #[serde(skip)]
     contact_scratch: PairHistories,
+    /// The worker threads of runs with several threads (made at the first such run).
+    #[serde(skip)]
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Contact virial per particle slot at the last observed step (half of each pair contact's branch x force on
     /// each body, all of a wall contact's on the particle), N m, row-major 3 x 3: the stress in slabs.
     #[serde(skip)]
@@ -218,6 +221,7 @@ impl Simulation {
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
             contact_scratch: PairHistories::default(),
+            pool: None,
             particle_virial: Vec::new(),
         })
     }
@@ -425,7 +429,7 @@ impl Simulation {
     fn check_no_overlap(&self, first_new: usize) -> Result<()> {
         let p = &self.particles;
         let grid = CellGrid::new(&self.domain, 2.0 * p.radius.iter().cloned().fold(0.0, f64::max))?;
-        let list = neighbor::build(&self.domain, &grid, &p.position, &p.radius, 0.0, |_, _| false, self.threads, None);
+        let list = neighbor::build(&self.domain, &grid, &p.position, &p.radius, 0.0, |_, _| false, self.threads, None, 0);
         for i in 0..p.len() {
             for e in list.start[i] as usize..list.start[i + 1] as usize {
                 let j = list.partner[e] as usize;
@@ -527,7 +531,17 @@ impl Simulation {
         let p = &self.particles;
         let frozen = &p.frozen;
         let exclude = self.exclude_frozen_pairs;
-        let list: NeighborList = neighbor::build(&self.domain, &grid, &p.position, &p.radius, self.skin, |i, j| exclude && frozen[i] && frozen[j], self.threads, Some(&sorted_cells));
+        let list: NeighborList = neighbor::build(
+            &self.domain,
+            &grid,
+            &p.position,
+            &p.radius,
+            self.skin,
+            |i, j| exclude && frozen[i] && frozen[j],
+            self.threads,
+            Some(&sorted_cells),
+            previous.partner.len(),
+        );
         drop(sorted_cells);
         let mut active = vec![false; list.partner.len()];
         // Each carried contact: its new slot, its place in the old runs (slot order) and whether the new slot sees
@@ -770,11 +784,25 @@ impl Simulation {
         let clock = Instant::now();
         let before = self.timings;
         let result = if self.threads > 1 {
-            // The whole run on one of rayon's worker threads: each parallel region is then started by a worker,
-            // which begins its share at once and takes the others' if they are slow to wake, where a region started
-            // from outside the pool waits for the workers to wake and then for itself to be woken (tens of
-            // microseconds each, several times a step).
-            rayon::scope(|_| self.run_steps(steps, report_every, on_progress))
+            // The whole run on a worker of the simulation's own pool: each parallel region is then started by a
+            // worker, which begins its share at once and takes the others' if they are slow to wake, where a region
+            // started from outside the pool waits for the workers to wake and then for itself to be woken (tens of
+            // microseconds each, several times a step). Its own pool, not rayon's global one: a worker waiting in
+            // one simulation's region never picks up another simulation's run.
+            let pool = match &self.pool {
+                Some(pool) if pool.current_num_threads() == self.threads => pool.clone(),
+                _ => {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(self.threads)
+                        .thread_name(|k| format!("softsphere-{k}"))
+                        .build()
+                        .map_err(|e| RunError::Param(ParamError::new("threads", self.threads, format!("a number of threads the system can start ({e})"))))?;
+                    let pool = std::sync::Arc::new(pool);
+                    self.pool = Some(pool.clone());
+                    pool
+                }
+            };
+            pool.install(|| self.run_steps(steps, report_every, on_progress))
         } else {
             self.run_steps(steps, report_every, on_progress)
         };

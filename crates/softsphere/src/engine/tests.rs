@@ -423,7 +423,15 @@ fn contact_records_follow_the_law_and_keep_their_springs() {
     let PairHistories::Full(full_runs) = &full else { panic!("converted to full records") };
     assert!(full_runs.concat().iter().zip(&plain).all(|(f, p)| f.shear == p.shear && f.overlap == p.overlap && f.normal_force == p.normal_force
         && f.normal == hysteretic.new_history()));
-    assert_eq!(full.converted(false, NormalHistory::default()), sim.neighbors.contacts);
+    assert_eq!(full.clone().converted(false, NormalHistory::default()), sim.neighbors.contacts);
+    // Checkpoints: tagged runs round-trip; bare runs of whole states (written before the plain records) load as full.
+    let tagged = serde_json::to_string(&full).unwrap();
+    assert_eq!(serde_json::from_str::<PairHistories>(&tagged).unwrap(), full);
+    let bare = tagged.strip_prefix("{\"full\":").and_then(|t| t.strip_suffix('}')).expect("tagged full runs");
+    assert_eq!(serde_json::from_str::<PairHistories>(bare).unwrap(), full);
+    let plain_json = serde_json::to_string(&sim.neighbors.contacts).unwrap();
+    assert!(plain_json.starts_with("{\"plain\":"), "{}", &plain_json[..20]);
+    assert_eq!(serde_json::from_str::<PairHistories>(&plain_json).unwrap(), sim.neighbors.contacts);
     // The engine converts when the law changes; the converted contacts start on the new law's loading line.
     let normal_sum = |s: &Simulation| -> f64 {
         match &s.neighbors.contacts {
