@@ -366,9 +366,9 @@ impl PyEngine {
     #[staticmethod]
     fn from_checkpoint_json(text: &str) -> PyResult<Self> {
         let sim: Simulation = serde_json::from_str(text).map_err(|e| PyValueError::new_err(format!("invalid checkpoint: {e}")))?;
-        if !sim.neighbors.consistent() {
+        if !sim.neighbors.fits(sim.particles.len()) {
             return Err(PyValueError::new_err(
-                "invalid checkpoint: the neighbour list and its contact histories do not match (one history per touching pair)",
+                "invalid checkpoint: the neighbour list and its contact histories do not match (one history per touching pair), or the list does not fit the particles",
             ));
         }
         Ok(PyEngine { sim })

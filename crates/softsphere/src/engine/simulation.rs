@@ -168,7 +168,17 @@ pub struct Simulation {
 }
 
 impl NeighborState {
-    /// Whether the stored histories fit the list: one per touching slot (a checkpoint is checked on loading).
+    /// Whether the list can be used with `particles` particles (a checkpoint is checked on loading): its histories
+    /// fit it, it has a row per particle, rows that start in order, and partners that are particles.
+    pub fn fits(&self, particles: usize) -> bool {
+        let rows_fit = self.start.len() == particles + 1
+            && self.start.first() == Some(&0)
+            && self.start.windows(2).all(|w| w[0] <= w[1])
+            && self.partner.iter().all(|&j| (j as usize) < particles);
+        self.consistent() && (!self.valid || rows_fit)
+    }
+
+    /// Whether the stored histories fit the list: one per touching slot.
     pub fn consistent(&self) -> bool {
         let slots = self.partner.len();
         let touching = self.active.iter().filter(|&&a| a).count();

@@ -457,6 +457,27 @@ fn contact_records_follow_the_law_and_keep_their_springs() {
 }
 
 #[test]
+fn a_neighbour_list_that_does_not_fit_the_particles_is_refused() {
+    // What a checkpoint must pass before the force loop trusts its list: a row per particle, partners that are
+    // particles, rows in order.
+    let r = 1e-3;
+    let (x, v, edge) = pressed_cubic_lattice(r, 3, 7, 0.0, 0.01);
+    let domain = Domain::new(3, [0.0; 3], [edge; 3], [true, true, true]).unwrap();
+    let mut sim = Simulation::new(domain, LinearSpring { stiffness: 1e5 }.into(), 1e-7).unwrap();
+    sim.add_particles(&x, &vec![r; x.len()], glass(), Some(&v), None, true).unwrap();
+    sim.run(2, 0, |_| true).unwrap();
+    let n = sim.particles.len();
+    assert!(sim.neighbors.fits(n));
+    assert!(!sim.neighbors.fits(n + 1), "a row missing");
+    let mut stray = sim.neighbors.clone();
+    stray.partner[0] = n as u32;
+    assert!(!stray.fits(n), "a partner that is no particle");
+    let mut unordered = sim.neighbors.clone();
+    unordered.start[1] = unordered.start[2] + 1;
+    assert!(!unordered.fits(n), "rows out of order");
+}
+
+#[test]
 fn a_run_that_blows_up_stops_naming_step_and_particle() {
     // A stiffness at the edge of the floating-point range overflows the force at the first touch.
     let model: AnyNormalModel = Hertz { stiffness: 1e308 }.into();
