@@ -368,6 +368,8 @@ def test_run_json_is_one_object_with_the_keys(tmp_path):
     assert result["atoms"] == 200 and result["steps"] == 20 and len(result["mean_velocity"]) == 3
     assert result["mean_velocity"][2] == 0.0 and result["threads"] == 2
     assert result["atom_steps_per_second"] == pytest.approx(200 * 20 / result["wall_seconds"])
+    # neighbour-list rebuilds during the stepping: at most one a step (the list is checked after each drift)
+    assert isinstance(result["neighbor_rebuilds"], int) and 0 <= result["neighbor_rebuilds"] <= 20
     # the phase breakdown covers the stepping: the phases are >= 0, the pair loop ran, and they add up to no more
     # than the run's time (plus the setup evaluation, which is counted in its phases)
     phases = result["timings"]
