@@ -1371,8 +1371,11 @@ impl PairLoop<'_> {
             let mut kept = std::mem::take(out);
             let mut old = old.iter();
             // Most listed pairs do not touch: the scan keeps the row's slices and the particle arrays in registers
-            // (slices taken here, not re-read through the list on every pair).
+            // (slices taken here, not re-read through the list on every pair; the lists and tables as locals, not
+            // through the closure's captures).
             let (position, radius): (&[Vec3], &[f64]) = (&p.position, &p.radius);
+            let (start, partner, image): (&[u32], &[u32], &[u8]) = (start, partner, image);
+            let (shifts, image_motion) = (shifts, image_motion);
             for i in i0..i1 {
                 let (xi, ri) = (position[i], radius[i]);
                 let (lo, hi) = (start[i] as usize, start[i + 1] as usize);
