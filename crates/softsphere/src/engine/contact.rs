@@ -259,13 +259,12 @@ pub fn contact_force<M: NormalModel>(
             // 1 / |s|^2 from the stored spring alone: computed while the normal is still being found, it keeps a
             // division off the chain that follows the normal.
             let inv_len2 = 1.0 / s_len2;
-            // (A spring so short that 1/|s|^2 overflows, under 1e-154 m, takes the division.)
-            let inv_len2 = if inv_len2.is_finite() { inv_len2 } else { 0.0 };
             let sn = dot(s, n);
             s = sub(s, scale(n, sn));
             // Restore the length: factor sqrt(1 / (1 - x)) with x = sin^2 of the turn since the last step. The turn
             // of one step is tiny, where the series (error < x^5 / 4 < 3e-21) saves the square root.
-            let x = if inv_len2 > 0.0 { sn * sn * inv_len2 } else { sn * sn / s_len2 };
+            // (A spring so short that 1/|s|^2 overflows, under 1e-154 m, takes the division.)
+            let x = if inv_len2.is_finite() { sn * sn * inv_len2 } else { sn * sn / s_len2 };
             let factor = if x < 1e-4 {
                 1.0 + x * (0.5 + x * (0.375 + x * (0.3125 + x * 0.2734375)))
             } else if x < 1.0 {

@@ -191,14 +191,6 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let n = positions.len();
     let ctx = RowsContext { domain, grid, positions, radii, skin, exclude: &exclude, cell_of_particle, bins: &bins, sorted, r_max };
-    let starts = |counts: &mut dyn Iterator<Item = u32>| -> Vec<u32> {
-        let mut start = Vec::with_capacity(n + 1);
-        start.push(0u32);
-        for c in counts {
-            start.push(start.last().unwrap() + c);
-        }
-        start
-    };
     let blocks = if threads > 1 && n > 4096 { 4 * threads } else { 1 };
     if blocks > 1 {
         // Parallel blocks of rows write into one zeroed buffer, `per_row` slots a row each (untouched pages cost no
@@ -231,18 +223,28 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
             partner.shrink_to_fit();
             image.truncate(write);
             image.shrink_to_fit();
-            let start = starts(&mut built.into_iter().flat_map(|b| b.0.unwrap()));
+            let start = row_starts(n, built.into_iter().flat_map(|b| b.0.unwrap()));
             return NeighborList { start, partner, image };
         }
     }
     let room = if expected_pairs > 0 { expected_pairs + expected_pairs / 8 + 64 } else { 8 * n };
     let mut out = Growing(Vec::with_capacity(room), Vec::with_capacity(room));
     let counts = build_rows(&ctx, 0, n, Vec::with_capacity(n), &mut out).expect("a growing buffer has room");
-    let start = starts(&mut counts.into_iter());
+    let start = row_starts(n, counts);
     let Growing(mut partner, mut image) = out;
     partner.shrink_to_fit();
     image.shrink_to_fit();
     NeighborList { start, partner, image }
+}
+
+/// The first slot of each of `n` rows, and the end, from the rows' partner counts.
+fn row_starts(n: usize, counts: impl IntoIterator<Item = u32>) -> Vec<u32> {
+    let mut start = Vec::with_capacity(n + 1);
+    start.push(0u32);
+    for c in counts {
+        start.push(start.last().unwrap() + c);
+    }
+    start
 }
 
 /// Where rows write their partners and image codes: vectors that grow, or a fixed slice that reports when it is
