@@ -71,8 +71,8 @@ def one_case(kind: str, particles: int, threads: int, law: str) -> dict:
     sim.add_particles(x, radii, glass, allow_overlap=True)
     del x, radii
     sim.run(steps=5, progress=False)
-    # a rebuild that carries every history over (the peak: old and new lists and histories side by side); setting
-    # the skin invalidates the neighbour list, as a long enough run would
+    # a rebuild that carries every history over (old and new lists side by side, the histories moved in place);
+    # setting the skin invalidates the neighbour list, as a long enough run would
     builds = sim._engine.rebuilds
     sim._engine.skin = sim._engine.skin
     sim.run(steps=2, progress=False)

@@ -4,6 +4,7 @@
 pub mod contact;
 pub mod domain;
 pub mod generate;
+pub mod history;
 pub mod lammps_data;
 pub mod ledger;
 pub mod neighbor;
@@ -12,7 +13,8 @@ pub mod simulation;
 pub mod vec3;
 pub mod walls;
 
-pub use contact::{ContactState, PairHistories, PlainContact, Record, Tangential};
+pub use contact::{ContactState, PlainContact, Record, Tangential};
+pub use history::{HistoryStore, PairHistories};
 pub use domain::{Domain, LeesEdwards};
 pub use ledger::{Ledger, Observation};
 pub use particles::Particles;

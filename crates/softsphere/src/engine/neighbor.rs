@@ -88,6 +88,9 @@ pub struct NeighborList {
     pub partner: Vec<u32>,
     /// Image code (`Image.0`) the partner is seen at.
     pub image: Vec<u8>,
+    /// Listed pairs that overlap at the build (r < r_i + r_j): the contacts the next evaluation will hold, about
+    /// (what the contact store makes room for).
+    pub touching: usize,
 }
 
 /// Cells (with the image each is seen at) that can hold partners of any point of cell `c`. Cells are at least the
@@ -210,9 +213,10 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
             (rest_p, rest_i) = (tail_p, tail_i);
             pieces.push((lo, hi, Vec::with_capacity(hi - lo), Fixed(p, im, 0)));
         }
-        let built: Vec<(Option<Vec<u32>>, usize)> =
+        let built: Vec<(Option<(Vec<u32>, usize)>, usize)> =
             pieces.into_par_iter().map(|(lo, hi, counts, mut out)| (build_rows(&ctx, lo, hi, counts, &mut out), out.len())).collect();
         if built.iter().all(|b| b.0.is_some()) {
+            let touching = built.iter().map(|b| b.0.as_ref().map_or(0, |r| r.1)).sum();
             let mut write = 0usize;
             for (&(lo, _), &(_, used)) in bounds.iter().zip(&built) {
                 partner.copy_within(per_row * lo..per_row * lo + used, write);
@@ -223,18 +227,18 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
             partner.shrink_to_fit();
             image.truncate(write);
             image.shrink_to_fit();
-            let start = row_starts(n, built.into_iter().flat_map(|b| b.0.unwrap()));
-            return NeighborList { start, partner, image };
+            let start = row_starts(n, built.into_iter().flat_map(|b| b.0.unwrap().0));
+            return NeighborList { start, partner, image, touching };
         }
     }
     let room = if expected_pairs > 0 { expected_pairs + expected_pairs / 8 + 64 } else { 8 * n };
     let mut out = Growing(Vec::with_capacity(room), Vec::with_capacity(room));
-    let counts = build_rows(&ctx, 0, n, Vec::with_capacity(n), &mut out).expect("a growing buffer has room");
+    let (counts, touching) = build_rows(&ctx, 0, n, Vec::with_capacity(n), &mut out).expect("a growing buffer has room");
     let start = row_starts(n, counts);
     let Growing(mut partner, mut image) = out;
     partner.shrink_to_fit();
     image.shrink_to_fit();
-    NeighborList { start, partner, image }
+    NeighborList { start, partner, image, touching }
 }
 
 /// The first slot of each of `n` rows, and the end, from the rows' partner counts.
@@ -304,9 +308,9 @@ struct RowsContext<'a, F> {
     r_max: f64,
 }
 
-/// Rows lo..hi of the half list into `out`; their partner counts appended to `counts`. None when `out` ran out of
-/// room.
-fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo: usize, hi: usize, mut counts: Vec<u32>, out: &mut S) -> Option<Vec<u32>> {
+/// Rows lo..hi of the half list into `out`; their partner counts appended to `counts`, and how many of their pairs
+/// overlap. None when `out` ran out of room.
+fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo: usize, hi: usize, mut counts: Vec<u32>, out: &mut S) -> Option<(Vec<u32>, usize)> {
     let RowsContext { domain, grid, positions, radii, skin, exclude, cell_of_particle, bins, sorted, r_max } = *ctx;
     let mut cells: Vec<(usize, Image)> = Vec::with_capacity(32);
     // The stencil of the current cell as runs of particles: consecutive cells seen at the same image are one
@@ -315,6 +319,7 @@ fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo:
     // as cell by cell, with a third of the loop overhead.
     let mut runs: Vec<(usize, usize, usize, Image, Vec3)> = Vec::with_capacity(32);
     let mut current = usize::MAX;
+    let mut touching = 0usize;
     for i in lo..hi {
         let xi = positions[i];
         let c = cell_of_particle[i] as usize;
@@ -363,9 +368,11 @@ fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo:
             let (xs, ys, zs) = (xi[0] - shift[0], xi[1] - shift[1], xi[2] - shift[2]);
             let mut check = |j: usize, xj: Vec3, rj: f64| {
                 let (dx, dy, dz) = (xj[0] - xs, xj[1] - ys, xj[2] - zs);
-                let reach = ri + rj + skin;
-                if dx * dx + dy * dy + dz * dz < reach * reach && !exclude(i, j) {
+                let (rsum, d2) = (ri + rj, dx * dx + dy * dy + dz * dz);
+                let reach = rsum + skin;
+                if d2 < reach * reach && !exclude(i, j) {
                     room &= out.push(j as u32, image.0);
+                    touching += (d2 < rsum * rsum) as usize;
                 }
             };
             if sorted {
@@ -388,7 +395,7 @@ fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo:
         }
         counts.push((out.len() - before) as u32);
     }
-    Some(counts)
+    Some((counts, touching))
 }
 
 /// Each particle's cell, and the order that sorts particles by cell (for cache locality of the force loop).

@@ -5,7 +5,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::contact::{closing_work, contact_force, validate_step, ContactState, Kinematics, PairHistories, Record, Tangential};
+use super::contact::{closing_work, contact_force, validate_step, ContactState, Kinematics, Record, Tangential};
+use super::history::{HistoryStore, InPlace, PairHistories, Rewritten, DROPPED, FLIPPED};
 use super::domain::Domain;
 use super::ledger::{ContactStats, Ledger, Observation};
 use super::neighbor::{self, CellGrid, NeighborList};
@@ -155,9 +156,6 @@ pub struct Simulation {
     /// parallel loop).
     #[serde(skip)]
     spill: Vec<(Vec<Vec3>, Vec<Vec3>, Vec<[f64; 9]>)>,
-    /// Per force-loop chunk, the histories its touching pairs leave (reused buffers).
-    #[serde(skip)]
-    contact_scratch: PairHistories,
     /// The worker threads of runs with several threads (made at the first such run).
     #[serde(skip)]
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
@@ -230,7 +228,6 @@ impl Simulation {
             timings: PhaseTimes::default(),
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
-            contact_scratch: PairHistories::default(),
             pool: None,
             particle_virial: Vec::new(),
         })
@@ -498,11 +495,9 @@ impl Simulation {
         // The old list and its histories stay as they are until the new list is built; the carry needs only the
         // ids of the old indices besides. (Copying the histories out first, with their pairs' ids, cost 64 bytes
         // a contact more at the peak of a rebuild.)
-        let previous = std::mem::take(&mut self.neighbors);
+        let mut previous = std::mem::take(&mut self.neighbors);
         let carry = previous.valid || previous.contacts.total() > 0;
         let old_ids: Vec<u32> = if carry { self.particles.id.clone() } else { Vec::new() };
-        // The force loop's spare history buffers: grown again at the next evaluation, not kept through the peak.
-        self.contact_scratch = PairHistories::default();
         let mut old_wall: Vec<std::collections::HashMap<u32, ContactState, IdHash>> = self
             .walls
             .iter()
@@ -553,13 +548,18 @@ impl Simulation {
             previous.partner.len(),
         );
         drop(sorted_cells);
+        if list.partner.len() >= FLIPPED as usize {
+            return Err(ParamError::new("particles", n, "fewer than 2^31 listed neighbour pairs"));
+        }
         let mut active = vec![false; list.partner.len()];
-        // Each carried contact: its new slot, its place in the old runs (slot order) and whether the new slot sees
-        // the pair from the other body. Found by scanning the short row of the pair's lower new index: no hashing.
-        let mut carried: Vec<(u32, u32, bool)> = Vec::new();
+        // The histories move to their new order in place: each old record (in slot order) gets the new slot of its
+        // pair (FLIPPED where the new slot sees the pair from the other body), or DROPPED, then its rank among the
+        // touching new slots. Found by scanning the short row of the pair's lower new index: no hashing.
+        let mut contacts = std::mem::take(&mut previous.contacts);
+        let mut dest: Vec<u32> = Vec::new();
         if carry {
+            dest.reserve_exact(contacts.total());
             let index = p.index_of_id();
-            let mut place = 0u32;
             for i in 0..previous.start.len().saturating_sub(1) {
                 for e in previous.start[i] as usize..previous.start[i + 1] as usize {
                     if !previous.active[e] {
@@ -569,27 +569,36 @@ impl Simulation {
                     let ib = index[old_ids[previous.partner[e] as usize] as usize] as usize;
                     let (lo, hi) = (ia.min(ib), ia.max(ib));
                     let row = list.start[lo] as usize..list.start[lo + 1] as usize;
-                    if let Some(slot) = row.into_iter().find(|&s| list.partner[s] as usize == hi) {
-                        carried.push((slot as u32, place, ia > ib));
-                        active[slot] = true;
+                    match row.into_iter().find(|&s| list.partner[s] as usize == hi) {
+                        Some(slot) => {
+                            active[slot] = true;
+                            dest.push(slot as u32 | if ia > ib { FLIPPED } else { 0 });
+                        }
+                        None => dest.push(DROPPED),
                     }
-                    place += 1;
                 }
             }
-            debug_assert_eq!(place as usize, previous.contacts.total(), "one history per touching slot");
         }
-        drop(old_ids);
-        carried.sort_unstable_by_key(|&(slot, _, _)| slot);
-        // Where each old run starts in slot order.
-        let mut run_start = vec![0usize];
-        for len in previous.contacts.run_lengths() {
-            run_start.push(run_start.last().unwrap() + len);
+        drop((old_ids, previous));
+        // Rank of a touching slot: the touching slots before its block of 64, then those before it in the block.
+        let blocks: Vec<u32> = active
+            .chunks(64)
+            .scan(0u32, |before, block| {
+                let first = *before;
+                *before += block.iter().filter(|&&a| a).count() as u32;
+                Some(first)
+            })
+            .collect();
+        let mut kept = 0usize;
+        for d in dest.iter_mut().filter(|d| **d != DROPPED) {
+            let slot = (*d & !FLIPPED) as usize;
+            let rank = blocks[slot / 64] + active[slot & !63..slot].iter().filter(|&&a| a).count() as u32;
+            *d = rank | (*d & FLIPPED);
+            kept += 1;
         }
-        let contacts = match &previous.contacts {
-            PairHistories::Full(runs) => PairHistories::Full(vec![carry_histories(runs, &run_start, &carried)]),
-            PairHistories::Plain(runs) => PairHistories::Plain(vec![carry_histories(runs, &run_start, &carried)]),
-        };
-        drop((carried, previous));
+        drop(blocks);
+        // Room for the pairs that overlap now without a history: they begin at the next evaluation.
+        contacts.carry(dest, kept, list.touching.saturating_sub(kept));
         for (w, wall) in self.walls.iter_mut().enumerate() {
             wall.candidates.clear();
             wall.contacts.clear();
@@ -1062,7 +1071,7 @@ struct TouchingPair {
     ky: i32,
 }
 
-/// Force of a touching pair, accumulated into the chunk's buffers; its history is appended to `kept`. Kept out of
+/// Force of a touching pair, accumulated into the chunk's buffers; its history is written back through `kept`. Kept out of
 /// line: inlined, it would crowd the distance loop over all listed pairs (most of which do not touch) into
 /// spilling its registers.
 #[inline(never)]
@@ -1070,16 +1079,16 @@ struct TouchingPair {
 fn touching_pair<M: NormalModel, R: Record>(
     ctx: &PairContext<M>,
     pair: &TouchingPair,
-    previous: Option<&R>,
+    previous: Option<usize>,
     a: &mut bool,
-    kept: &mut Vec<R>,
+    kept: &mut InPlace<R>,
     sum: &mut Accumulator,
     st: &mut ContactStats,
 ) {
     let p = ctx.p;
     let TouchingPair { i, j, d, r2, rsum, dv_shift, ky } = *pair;
     let ri = p.radius[i];
-    let mut c = previous.map(R::state).unwrap_or_default();
+    let mut c = previous.map(|at| kept.old(at).state()).unwrap_or_default();
     let m_eff = effective_mass(p, i, j);
     let r = r2.sqrt();
     let nrm = scale(d, 1.0 / r);
@@ -1120,21 +1129,6 @@ fn touching_pair<M: NormalModel, R: Record>(
     if ky != 0 {
         st.shear_force -= ky as f64 * cf.on_j[0];
     }
-}
-
-/// The histories a rebuild carries, in new slot order: `carried` holds each one's new slot (sorted), its place in
-/// the old runs (slot order; `run_start`: where each run starts) and whether the new slot sees the pair from the
-/// other body.
-fn carry_histories<R: Record>(runs: &[Vec<R>], run_start: &[usize], carried: &[(u32, u32, bool)]) -> Vec<R> {
-    carried
-        .iter()
-        .map(|&(_, place, flip)| {
-            let place = place as usize;
-            let r = run_start.partition_point(|&s| s <= place) - 1;
-            let c = runs[r][place - run_start[r]];
-            if flip { c.reversed() } else { c }
-        })
-        .collect()
 }
 
 struct HasHertzStiffness;
@@ -1199,19 +1193,16 @@ impl ModelVisitor for PairLoop<'_> {
             // The law changed between one with a normal history and one without: the records follow.
             let h = std::mem::take(&mut sim.neighbors.contacts);
             sim.neighbors.contacts = h.converted(M::HAS_HISTORY, model.new_history());
-            sim.contact_scratch = PairHistories::for_law(M::HAS_HISTORY);
         }
-        match (std::mem::take(&mut sim.neighbors.contacts), std::mem::take(&mut sim.contact_scratch)) {
-            (PairHistories::Full(runs), scratch) => {
-                let scratch = if let PairHistories::Full(s) = scratch { s } else { Vec::new() };
-                let (stats, runs, scratch) = self.forces(model, runs, scratch);
-                (self.sim.neighbors.contacts, self.sim.contact_scratch) = (PairHistories::Full(runs), PairHistories::Full(scratch));
+        match std::mem::take(&mut sim.neighbors.contacts) {
+            PairHistories::Full(mut store) => {
+                let stats = self.forces(model, &mut store);
+                self.sim.neighbors.contacts = PairHistories::Full(store);
                 stats
             }
-            (PairHistories::Plain(runs), scratch) => {
-                let scratch = if let PairHistories::Plain(s) = scratch { s } else { Vec::new() };
-                let (stats, runs, scratch) = self.forces(model, runs, scratch);
-                (self.sim.neighbors.contacts, self.sim.contact_scratch) = (PairHistories::Plain(runs), PairHistories::Plain(scratch));
+            PairHistories::Plain(mut store) => {
+                let stats = self.forces(model, &mut store);
+                self.sim.neighbors.contacts = PairHistories::Plain(store);
                 stats
             }
         }
@@ -1219,8 +1210,8 @@ impl ModelVisitor for PairLoop<'_> {
 }
 
 impl PairLoop<'_> {
-    /// The force loop with contact records R: the store `runs` in, the new store and the spare buffers out.
-    fn forces<M: NormalModel, R: Record>(&mut self, model: &M, mut runs: Vec<Vec<R>>, scratch: Vec<Vec<R>>) -> (ContactStats, Vec<Vec<R>>, Vec<Vec<R>>) {
+    /// The force loop with contact records R, updating the store in place.
+    fn forces<M: NormalModel, R: Record>(&mut self, model: &M, store: &mut HistoryStore<R>) -> ContactStats {
         let sim = &mut *self.sim;
         let full = self.full;
         let n = sim.particles.len();
@@ -1265,38 +1256,21 @@ impl PairLoop<'_> {
             ns.thread_bounds = bounds;
         }
         let bounds = ns.thread_bounds.clone();
-        // The histories are stored densely, in slot order, for the touching slots only: each chunk streams through
-        // its consecutive piece of them and writes its new run to its own buffer; the new runs, one per chunk, are
-        // the next store. After a rebuild (one run) or with a new split, the pieces are cut from one run by counting
-        // the touching slots before each chunk (runs of an older split, e.g. another thread count, are joined first).
+        // Each chunk streams through its run of the histories (slot order, touching slots only) and writes the new
+        // run over it. After a rebuild (one run) or with a new split, the runs are re-cut, in place, by counting the
+        // touching slots of each chunk.
         let chunks = bounds.len() - 1;
-        let pieces_of_runs: Vec<(usize, usize, usize)> = if !resplit && runs.len() == chunks {
-            runs.iter().enumerate().map(|(r, run)| (r, 0, run.len())).collect()
-        } else {
-            if runs.len() > 1 {
-                let mut joined = Vec::with_capacity(runs.iter().map(Vec::len).sum());
-                for run in std::mem::take(&mut runs) {
-                    joined.extend(run);
-                }
-                runs = vec![joined];
-            }
-            let mut first = 0usize;
-            bounds
-                .windows(2)
-                .map(|w| {
-                    let touching = ns.active[ns.start[w[0]] as usize..ns.start[w[1]] as usize].iter().filter(|&&a| a).count();
-                    first += touching;
-                    (0, first - touching, first)
-                })
-                .collect()
-        };
-        // Each chunk gets its slots' active flags, its piece of the histories and a buffer for the new run, and adds
-        // forces into its own rows of the accumulated arrays and into its spill for partners beyond them.
-        let mut outputs = scratch;
-        outputs.resize_with(chunks, Vec::new);
+        let lengths = store.run_lengths();
+        if resplit || lengths.len() != chunks {
+            let lengths: Vec<usize> =
+                bounds.windows(2).map(|w| ns.active[ns.start[w[0]] as usize..ns.start[w[1]] as usize].iter().filter(|&&a| a).count()).collect();
+            store.split(&lengths);
+        }
+        // Each chunk gets its slots' active flags and its run, and adds forces into its own rows of the accumulated
+        // arrays and into its spill for partners beyond them.
         let mut spill = std::mem::take(&mut sim.spill);
         spill.resize_with(chunks, Default::default);
-        let mut pieces: Vec<(usize, usize, &mut [bool], &[R], &mut Vec<R>, Accumulator)> = Vec::new();
+        let mut pieces: Vec<(usize, usize, &mut [bool], InPlace<R>, Accumulator)> = Vec::new();
         let mut rest_active: &mut [bool] = &mut ns.active;
         let (mut rest_f, mut rest_t): (&mut [Vec3], &mut [Vec3]) = (&mut sim.accumulated.0, &mut sim.accumulated.1);
         // On observed steps each chunk adds the contact virial into its own rows of the particles' virial (and its
@@ -1307,9 +1281,7 @@ impl PairLoop<'_> {
         }
         let mut rest_v: &mut [[f64; 9]] = if full { &mut sim.particle_virial } else { &mut [] };
         let mut offset = 0usize;
-        let store = &runs;
-        let empty: &[R] = &[];
-        for ((((w, out), &(r, a, b)), s), &reach) in bounds.windows(2).zip(outputs.iter_mut()).zip(&pieces_of_runs).zip(spill.iter_mut()).zip(&ns.thread_spill) {
+        for (((w, writer), s), &reach) in bounds.windows(2).zip(store.writers()).zip(spill.iter_mut()).zip(&ns.thread_spill) {
             let (lo, hi) = (ns.start[w[0]] as usize, ns.start[w[1]] as usize);
             debug_assert_eq!(lo, offset);
             let (head_a, tail_a) = std::mem::take(&mut rest_active).split_at_mut(hi - offset);
@@ -1335,14 +1307,7 @@ impl PairLoop<'_> {
                 virial,
                 spill_virial: &mut s.2,
             };
-            let old = if a == b { empty } else { &store[r][a..b] };
-            // About as many contacts as before: room for a few more without doubling the buffer. Reserved here, on
-            // the calling thread: a buffer a worker thread allocates comes from its own malloc arena, and the
-            // store it becomes is freed from this thread, where glibc keeps the memory rather than returning it
-            // (about 100 B a particle more at the peak with two threads).
-            out.clear();
-            out.reserve(old.len() + old.len() / 16 + 64);
-            pieces.push((w[0], w[1], head_a, old, out, sum));
+            pieces.push((w[0], w[1], head_a, writer, sum));
         }
         let start = &ns.start;
         let partner = &ns.partner;
@@ -1360,16 +1325,11 @@ impl PairLoop<'_> {
         let moduli = sim.hertz_from_materials.then(|| ModulusTable::new(&sim.materials));
         let moduli = moduli.as_ref();
         let ctx = PairContext { model, moduli, tangential, p, dt, full, advance: self.advance };
-        let work = |(i0, i1, active, old, out, mut sum): (usize, usize, &mut [bool], &[R], &mut Vec<R>, Accumulator)|
-         -> ContactStats {
+        let work = |(i0, i1, active, mut history, mut sum): (usize, usize, &mut [bool], InPlace<R>, Accumulator)| -> (ContactStats, Rewritten<R>) {
             sum.force.iter_mut().for_each(|f| *f = [0.0; 3]);
             sum.torque.iter_mut().for_each(|t| *t = [0.0; 3]);
             let mut st = ContactStats::default();
             let base = start[i0] as usize;
-            // Pushed to through a local handle: the chunks' Vec headers share a cache line, and a length written
-            // there on every push would bounce that line between the threads.
-            let mut kept = std::mem::take(out);
-            let mut old = old.iter();
             // Most listed pairs do not touch: the scan keeps the row's slices and the particle arrays in registers
             // (slices taken here, not re-read through the list on every pair; the lists and tables as locals, not
             // through the closure's captures).
@@ -1388,27 +1348,25 @@ impl PairLoop<'_> {
                     let d = [(xj[0] + shift[0]) - xi[0], (xj[1] + shift[1]) - xi[1], (xj[2] + shift[2]) - xi[2]];
                     let rsum = ri + radius[j];
                     let r2 = norm2(d);
-                    let previous = if *a { old.next() } else { None };
+                    let previous = if *a { history.next_old() } else { None };
                     if r2 >= rsum * rsum {
-                        if let Some(c) = previous {
+                        if let Some(at) = previous {
                             let dv_shift = image_motion[img].0;
                             let rate = -dot(add(sub(p.velocity[j], p.velocity[i]), dv_shift), d) / r2.sqrt();
                             let law = ModulusTable::law(moduli, model, p, i, j);
-                            st.normal_work += closing_work(&law, &c.state(), effective_mass(p, i, j), rate);
+                            st.normal_work += closing_work(&law, &history.old(at).state(), effective_mass(p, i, j), rate);
                             *a = false;
                         }
                         continue;
                     }
                     let (dv_shift, ky) = image_motion[img];
                     let pair = TouchingPair { i, j, d, r2, rsum, dv_shift, ky };
-                    touching_pair(&ctx, &pair, previous, a, &mut kept, &mut sum, &mut st);
+                    touching_pair(&ctx, &pair, previous, a, &mut history, &mut sum, &mut st);
                 }
             }
-            debug_assert!(old.next().is_none(), "a stored history was not read");
-            *out = kept;
-            st
+            (st, history.finish())
         };
-        let parts: Vec<ContactStats> = if pieces.len() == 1 {
+        let parts: Vec<(ContactStats, Rewritten<R>)> = if pieces.len() == 1 {
             vec![work(pieces.pop().unwrap())]
         } else {
             pieces.into_par_iter().map(work).collect()
@@ -1427,15 +1385,14 @@ impl PairLoop<'_> {
             }
         }
         sim.spill = spill;
-        // The new runs are the store; the old runs are the next evaluation's buffers, unless they were cut for
-        // another split (after a rebuild: one run of every history, which as chunk 0's buffer would keep room for
-        // all of them beside the store).
-        let spare = if runs.len() == chunks { runs } else { Vec::new() };
         let mut stats = ContactStats::default();
-        for st in parts {
+        let mut results = Vec::with_capacity(parts.len());
+        for (st, result) in parts {
             stats = stats.merged(&st);
+            results.push(result);
         }
-        (stats, outputs, spare)
+        store.finish(results);
+        stats
     }
 }
 

@@ -391,9 +391,11 @@ fn threaded_force_loop_tracks_one_thread_through_rebuilds_and_thread_changes() {
             // A history moved from one chunk's run to another keeps the total but no longer fits the split that a
             // checkpoint stores with it: refused on loading.
             let mut moved = many.neighbors.clone();
-            let PairHistories::Full(runs) = &mut moved.contacts else { panic!("a hysteretic law keeps its normal history") };
+            let PairHistories::Full(store) = &mut moved.contacts else { panic!("a hysteretic law keeps its normal history") };
+            let mut runs = store.to_runs();
             let c = runs[1].pop().expect("contacts in the second chunk");
             runs[0].push(c);
+            *store = HistoryStore::from_runs(runs);
             assert!(!moved.consistent(), "{plan:?}");
         }
     }
@@ -413,15 +415,15 @@ fn contact_records_follow_the_law_and_keep_their_springs() {
     sim.run(20, 0, |_| true).unwrap();
     let touching = |s: &Simulation| s.neighbors.active.iter().filter(|&&a| a).count();
     assert_eq!(touching(&sim), 3 * n, "every lattice neighbour touches");
-    let PairHistories::Plain(runs) = &sim.neighbors.contacts else { panic!("a linear spring keeps plain records") };
-    let plain: Vec<PlainContact> = runs.concat();
+    let PairHistories::Plain(store) = &sim.neighbors.contacts else { panic!("a linear spring keeps plain records") };
+    let plain: Vec<PlainContact> = store.iter().copied().collect();
     assert_eq!(plain.len(), 3 * n);
     assert!(plain.iter().all(|c| c.overlap > 0.0 && c.normal_force > 0.0) && plain.iter().any(|c| norm2(c.shear) > 0.0));
     // Round trip through the full record: nothing of a plain record is lost.
     let hysteretic = HystereticLinearSpring { k_load: 1e5, k_unload: 3e5 };
     let full = sim.neighbors.contacts.clone().converted(true, hysteretic.new_history());
-    let PairHistories::Full(full_runs) = &full else { panic!("converted to full records") };
-    assert!(full_runs.concat().iter().zip(&plain).all(|(f, p)| f.shear == p.shear && f.overlap == p.overlap && f.normal_force == p.normal_force
+    let PairHistories::Full(full_store) = &full else { panic!("converted to full records") };
+    assert!(full_store.iter().zip(&plain).all(|(f, p)| f.shear == p.shear && f.overlap == p.overlap && f.normal_force == p.normal_force
         && f.normal == hysteretic.new_history()));
     assert_eq!(full.clone().converted(false, NormalHistory::default()), sim.neighbors.contacts);
     // Checkpoints: tagged runs round-trip; bare runs of whole states (written before the plain records) load as full.
@@ -435,8 +437,8 @@ fn contact_records_follow_the_law_and_keep_their_springs() {
     // The engine converts when the law changes; the converted contacts start on the new law's loading line.
     let normal_sum = |s: &Simulation| -> f64 {
         match &s.neighbors.contacts {
-            PairHistories::Full(runs) => runs.iter().flatten().map(|c| c.normal_force).sum(),
-            PairHistories::Plain(runs) => runs.iter().flatten().map(|c| c.normal_force).sum(),
+            PairHistories::Full(store) => store.iter().map(|c| c.normal_force).sum(),
+            PairHistories::Plain(store) => store.iter().map(|c| c.normal_force).sum(),
         }
     };
     let before = normal_sum(&sim);
