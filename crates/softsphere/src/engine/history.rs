@@ -26,10 +26,26 @@ fn room(len: usize) -> usize {
     len / 16 + 16
 }
 
-/// Marks a record that a rebuild drops, in [`HistoryStore::carry`]'s destinations.
+/// Marks a record that a rebuild drops, in [`HistoryStore::carry`]'s destinations (no slot of a list is this:
+/// its row starts are u32, so it has at most u32::MAX slots).
 pub const DROPPED: u32 = u32::MAX;
-/// Set in a destination: the record is seen from the other body in its new slot.
-pub const FLIPPED: u32 = 1 << 31;
+
+/// One bit per record: whether a rebuild's new slot sees the pair from the other body.
+#[derive(Debug, Clone, Default)]
+pub struct Flips(Vec<u64>);
+
+impl Flips {
+    pub fn push(&mut self, k: usize, flipped: bool) {
+        if k / 64 >= self.0.len() {
+            self.0.resize(k / 64 + 1, 0);
+        }
+        self.0[k / 64] |= (flipped as u64) << (k % 64);
+    }
+
+    pub fn get(&self, k: usize) -> bool {
+        self.0.get(k / 64).is_some_and(|w| w >> (k % 64) & 1 == 1)
+    }
+}
 
 /// Records of one kind in runs (one per chunk), each a ring in one buffer; the regions tile the buffer in order.
 #[derive(Debug, Clone, Default)]
@@ -140,7 +156,9 @@ impl<R: Record> HistoryStore<R> {
         let mut front = 0usize;
         for r in &self.regions {
             self.records[r.start..r.start + r.cap].rotate_left(r.head);
-            self.records.copy_within(r.start..r.start + r.len, front);
+            if r.start != front {
+                self.records.copy_within(r.start..r.start + r.len, front);
+            }
             packed.push(front);
             front += r.len;
         }
@@ -154,7 +172,10 @@ impl<R: Record> HistoryStore<R> {
             regions.push(Region { start, len, cap, head: 0 });
             start += cap;
         }
-        self.records.resize(start.max(front), R::default());
+        // Exactly: a doubled buffer's pages, once touched, would stay resident.
+        let size = start.max(front);
+        self.records.reserve_exact(size.saturating_sub(self.records.len()));
+        self.records.resize(size, R::default());
         // Segments in logical order: (logical first index, source: Ok(packed position) or Err(region of the
         // extras), length). Moved from the last back: each lands at or after where it is, and the segments not yet
         // moved lie wholly before it.
@@ -184,6 +205,7 @@ impl<R: Record> HistoryStore<R> {
                 let dest = regions[g].start + (piece_first - first_logical[g]);
                 let (offset, count) = (piece_first - first, end - piece_first);
                 match source {
+                    Ok(at) if at + offset == dest => {}
                     Ok(at) => self.records.copy_within(at + offset..at + offset + count, dest),
                     Err(k) => self.records[dest..dest + count].copy_from_slice(&extras[k][offset..offset + count]),
                 }
@@ -191,6 +213,10 @@ impl<R: Record> HistoryStore<R> {
             }
         }
         self.records.truncate(start);
+        if self.records.capacity() > 2 * start + 1024 {
+            // Far fewer contacts than the buffer was made for (a packing that loosened): give the pages back.
+            self.records.shrink_to(start);
+        }
         self.regions = regions;
     }
 
@@ -229,11 +255,11 @@ impl<R: Record> HistoryStore<R> {
     }
 
     /// Moves each record to its place after a rebuild: `dest[k]`, for the k-th record in slot order, is its rank
-    /// among the new list's touching slots (with [`FLIPPED`] set when the new slot sees the pair from the other
-    /// body), or [`DROPPED`]. `kept` ranks are given, each once. In place, by following the permutation's cycles;
+    /// among the new list's touching slots, or [`DROPPED`]; `flips` marks the records whose new slot sees the pair
+    /// from the other body. `kept` ranks are given, each once. In place, by following the permutation's cycles;
     /// the store is then one run, with room for `growth` new contacts besides (until the next evaluation's end).
     /// `dest` is used up.
-    pub fn carry(&mut self, mut dest: Vec<u32>, kept: usize, growth: usize) {
+    pub fn carry(&mut self, mut dest: Vec<u32>, flips: &Flips, kept: usize, growth: usize) {
         assert_eq!(dest.len(), self.total(), "a destination for every record");
         let total = self.total();
         self.growth = 0;
@@ -241,13 +267,12 @@ impl<R: Record> HistoryStore<R> {
         let records = &mut self.records[..total];
         // The dropped records take the places after the kept ones, in order, so that dest is a permutation.
         let mut next = kept as u32;
-        for (d, rec) in dest.iter_mut().zip(records.iter_mut()) {
+        for (k, (d, rec)) in dest.iter_mut().zip(records.iter_mut()).enumerate() {
             if *d == DROPPED {
                 *d = next;
                 next += 1;
-            } else if *d & FLIPPED != 0 {
+            } else if flips.get(k) {
                 *rec = rec.reversed();
-                *d &= !FLIPPED;
             }
         }
         assert_eq!(next as usize, total, "each kept rank given once");
@@ -255,6 +280,7 @@ impl<R: Record> HistoryStore<R> {
             // Each swap puts the record now at i where it belongs.
             while dest[i] as usize != i {
                 let d = dest[i] as usize;
+                assert!(dest[d] as usize != d, "two records for the new rank {d}");
                 records.swap(i, d);
                 dest.swap(i, d);
             }
@@ -410,10 +436,10 @@ impl PairHistories {
     }
 
     /// See [`HistoryStore::carry`].
-    pub fn carry(&mut self, dest: Vec<u32>, kept: usize, growth: usize) {
+    pub fn carry(&mut self, dest: Vec<u32>, flips: &Flips, kept: usize, growth: usize) {
         match self {
-            PairHistories::Full(s) => s.carry(dest, kept, growth),
-            PairHistories::Plain(s) => s.carry(dest, kept, growth),
+            PairHistories::Full(s) => s.carry(dest, flips, kept, growth),
+            PairHistories::Plain(s) => s.carry(dest, flips, kept, growth),
         }
     }
 
@@ -534,16 +560,18 @@ mod tests {
             }
             let kept = total * 2 / 3;
             let mut dest = vec![DROPPED; total];
+            let mut flips = Flips::default();
             let mut expected = vec![rec(0); kept];
             for (place, &rank) in ranks.iter().enumerate() {
                 if (rank as usize) < kept {
                     let flip = rng.below(2) == 1;
-                    dest[place] = rank | if flip { FLIPPED } else { 0 };
+                    dest[place] = rank;
+                    flips.push(place, flip);
                     let r = rec(place as u32);
                     expected[rank as usize] = if flip { r.reversed() } else { r };
                 }
             }
-            store.carry(dest, kept, 0);
+            store.carry(dest, &flips, kept, 0);
             assert_eq!(store.to_runs(), vec![expected], "{total} records");
         }
     }
@@ -553,7 +581,7 @@ mod tests {
         // The first evaluation of a pressed packing: every contact is new. The room made at the rebuild (and kept
         // through the split into chunks) holds them, so no overflow doubles the store.
         let mut store: HistoryStore<PlainContact> = HistoryStore::default();
-        store.carry(Vec::new(), 0, 10_000);
+        store.carry(Vec::new(), &Flips::default(), 0, 10_000);
         store.split(&[0, 0]);
         let results: Vec<Rewritten<PlainContact>> = store
             .writers()
@@ -568,13 +596,22 @@ mod tests {
         assert_eq!(store.run_lengths(), vec![5_000, 5_000]);
         // The extra room lasts one evaluation: a later layout gives the usual room.
         store.split(&[10_000]);
-        assert_eq!(store.records.len(), 10_000 + room(10_000));        // A change of record (another law) keeps the room expected, in one run as in several.
+        assert_eq!(store.records.len(), 10_000 + room(10_000));
+        // A change of record (another law) keeps the room expected, in one run as in several.
         let mut fresh: HistoryStore<PlainContact> = HistoryStore::default();
-        fresh.carry(Vec::new(), 0, 10_000);
+        fresh.carry(Vec::new(), &Flips::default(), 0, 10_000);
         let mut full = fresh.map(|c| ContactState { shear: c.shear, ..ContactState::default() });
         let mut w = full.writers().pop().unwrap();
         (0..10_000).for_each(|_| w.push(ContactState::default()));
         assert!(w.finish().overflow.is_empty());
+    }
+
+    #[test]
+    #[should_panic(expected = "two records for the new rank")]
+    fn carry_refuses_two_records_for_one_slot() {
+        // A corrupt list (one pair listed twice) must stop, not loop for ever.
+        let mut store = HistoryStore::from_runs(vec![vec![rec(0), rec(1), rec(2)]]);
+        store.carry(vec![1, 1, DROPPED], &Flips::default(), 2, 0);
     }
 
     #[test]

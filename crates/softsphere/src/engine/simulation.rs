@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::contact::{closing_work, contact_force, validate_step, ContactState, Kinematics, Record, Tangential};
-use super::history::{HistoryStore, InPlace, PairHistories, Rewritten, DROPPED, FLIPPED};
+use super::history::{Flips, HistoryStore, InPlace, PairHistories, Rewritten, DROPPED};
 use super::domain::Domain;
 use super::ledger::{ContactStats, Ledger, Observation};
 use super::neighbor::{self, CellGrid, NeighborList};
@@ -548,15 +548,13 @@ impl Simulation {
             previous.partner.len(),
         );
         drop(sorted_cells);
-        if list.partner.len() >= FLIPPED as usize {
-            return Err(ParamError::new("particles", n, "fewer than 2^31 listed neighbour pairs"));
-        }
         let mut active = vec![false; list.partner.len()];
         // The histories move to their new order in place: each old record (in slot order) gets the new slot of its
-        // pair (FLIPPED where the new slot sees the pair from the other body), or DROPPED, then its rank among the
-        // touching new slots. Found by scanning the short row of the pair's lower new index: no hashing.
+        // pair, or DROPPED, then its rank among the touching new slots; `flips` marks those whose new slot sees the
+        // pair from the other body. Found by scanning the short row of the pair's lower new index: no hashing.
         let mut contacts = std::mem::take(&mut previous.contacts);
         let mut dest: Vec<u32> = Vec::new();
+        let mut flips = Flips::default();
         if carry {
             dest.reserve_exact(contacts.total());
             let index = p.index_of_id();
@@ -572,7 +570,8 @@ impl Simulation {
                     match row.into_iter().find(|&s| list.partner[s] as usize == hi) {
                         Some(slot) => {
                             active[slot] = true;
-                            dest.push(slot as u32 | if ia > ib { FLIPPED } else { 0 });
+                            flips.push(dest.len(), ia > ib);
+                            dest.push(slot as u32);
                         }
                         None => dest.push(DROPPED),
                     }
@@ -591,14 +590,13 @@ impl Simulation {
             .collect();
         let mut kept = 0usize;
         for d in dest.iter_mut().filter(|d| **d != DROPPED) {
-            let slot = (*d & !FLIPPED) as usize;
-            let rank = blocks[slot / 64] + active[slot & !63..slot].iter().filter(|&&a| a).count() as u32;
-            *d = rank | (*d & FLIPPED);
+            let slot = *d as usize;
+            *d = blocks[slot / 64] + active[slot & !63..slot].iter().filter(|&&a| a).count() as u32;
             kept += 1;
         }
         drop(blocks);
         // Room for the pairs that overlap now without a history: they begin at the next evaluation.
-        contacts.carry(dest, kept, list.touching.saturating_sub(kept));
+        contacts.carry(dest, &flips, kept, list.touching.saturating_sub(kept));
         for (w, wall) in self.walls.iter_mut().enumerate() {
             wall.candidates.clear();
             wall.contacts.clear();
