@@ -398,9 +398,16 @@ fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo:
     Some((counts, touching))
 }
 
-/// Each particle's cell, and the order that sorts particles by cell (for cache locality of the force loop).
-pub fn cell_order(grid: &CellGrid, positions: &[Vec3]) -> (Vec<u32>, Vec<u32>) {
-    let cells: Vec<u32> = positions.iter().map(|x| grid.cell_of(x) as u32).collect();
+/// Each particle's cell, and the order that sorts particles by cell (for cache locality of the force loop); the
+/// cells found in parallel when `parallel` (on the current rayon pool; the vector allocated by the caller).
+pub fn cell_order(grid: &CellGrid, positions: &[Vec3], parallel: bool) -> (Vec<u32>, Vec<u32>) {
+    use rayon::prelude::*;
+    let mut cells: Vec<u32> = Vec::new();
+    if parallel {
+        positions.par_iter().map(|x| grid.cell_of(x) as u32).collect_into_vec(&mut cells);
+    } else {
+        cells = positions.iter().map(|x| grid.cell_of(x) as u32).collect();
+    }
     let order = bin_cells(grid, &cells).particles;
     (cells, order)
 }
@@ -462,7 +469,7 @@ mod tests {
 
     /// Positions, radii and cells sorted by cell, as a rebuild leaves them.
     fn sorted_by_cell(grid: &CellGrid, x: &[Vec3], r: &[f64]) -> (Vec<Vec3>, Vec<f64>, Vec<u32>) {
-        let (cells, order) = cell_order(grid, x);
+        let (cells, order) = cell_order(grid, x, false);
         let pick = |k: &u32| *k as usize;
         (order.iter().map(|k| x[pick(k)]).collect(), order.iter().map(|k| r[pick(k)]).collect(), order.iter().map(|k| cells[pick(k)]).collect())
     }

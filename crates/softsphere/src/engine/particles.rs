@@ -43,25 +43,32 @@ impl Particles {
         self.position.is_empty()
     }
 
-    /// Reorders every array by `order` (new index k holds old particle order[k]).
-    pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    /// Reorders every array by `order` (new index k holds old particle order[k]); each array gathered in parallel
+    /// when `parallel` (on the current rayon pool, into a vector the caller allocates: one a worker allocated and
+    /// the caller later freed would stay in the worker's malloc arena).
+    pub fn permute(&mut self, order: &[u32], parallel: bool) {
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32], parallel: bool) {
+            use rayon::prelude::*;
             let old = std::mem::take(v);
-            *v = order.iter().map(|&k| old[k as usize]).collect();
+            if parallel {
+                order.par_iter().map(|&k| old[k as usize]).collect_into_vec(v);
+            } else {
+                *v = order.iter().map(|&k| old[k as usize]).collect();
+            }
         }
-        apply(&mut self.position, order);
-        apply(&mut self.velocity, order);
-        apply(&mut self.angular_velocity, order);
-        apply(&mut self.contact_force, order);
-        apply(&mut self.contact_torque, order);
-        apply(&mut self.radius, order);
-        apply(&mut self.mass, order);
-        apply(&mut self.inertia, order);
-        apply(&mut self.inv_mass, order);
-        apply(&mut self.inv_inertia, order);
-        apply(&mut self.frozen, order);
-        apply(&mut self.material, order);
-        apply(&mut self.id, order);
+        apply(&mut self.position, order, parallel);
+        apply(&mut self.velocity, order, parallel);
+        apply(&mut self.angular_velocity, order, parallel);
+        apply(&mut self.contact_force, order, parallel);
+        apply(&mut self.contact_torque, order, parallel);
+        apply(&mut self.radius, order, parallel);
+        apply(&mut self.mass, order, parallel);
+        apply(&mut self.inertia, order, parallel);
+        apply(&mut self.inv_mass, order, parallel);
+        apply(&mut self.inv_inertia, order, parallel);
+        apply(&mut self.frozen, order, parallel);
+        apply(&mut self.material, order, parallel);
+        apply(&mut self.id, order, parallel);
     }
 
     /// Index of each id: `index_of_id()[id] = index`.

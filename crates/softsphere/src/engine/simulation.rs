@@ -425,7 +425,7 @@ impl Simulation {
         self.invalidate();
         if !allow_overlap {
             if let Err(e) = self.check_no_overlap(first_new) {
-                self.particles.permute(&(0..first_new as u32).collect::<Vec<_>>());
+                self.particles.permute(&(0..first_new as u32).collect::<Vec<_>>(), false);
                 return Err(e);
             }
         }
@@ -493,11 +493,11 @@ impl Simulation {
         let n = self.particles.len();
         let grid = CellGrid::new(&self.domain, self.cutoff())?;
         // The old list and its histories stay as they are until the new list is built; the carry needs only the
-        // ids of the old indices besides. (Copying the histories out first, with their pairs' ids, cost 64 bytes
-        // a contact more at the peak of a rebuild.)
+        // re-sort's order besides. (Copying the histories out first, with their pairs' ids, cost 64 bytes a contact
+        // more at the peak of a rebuild.)
         let mut previous = std::mem::take(&mut self.neighbors);
         let carry = previous.valid || previous.contacts.total() > 0;
-        let old_ids: Vec<u32> = if carry { self.particles.id.clone() } else { Vec::new() };
+        let parallel = self.threads > 1 && n > 4096;
         let mut old_wall: Vec<std::collections::HashMap<u32, ContactState, IdHash>> = self
             .walls
             .iter()
@@ -512,8 +512,19 @@ impl Simulation {
             })
             .collect();
 
+        // Only a particle outside the box along a periodic axis is wrapped (a wrap leaves the others as they are).
+        let (mut inside_lo, mut inside_hi) = ([f64::NEG_INFINITY; 3], [f64::INFINITY; 3]);
+        for a in 0..3 {
+            if self.domain.periodic[a] {
+                (inside_lo[a], inside_hi[a]) = (self.domain.lower[a], self.domain.upper[a]);
+            }
+        }
         for k in 0..n {
             let p = &mut self.particles;
+            let x = p.position[k];
+            if (0..3).all(|a| x[a] >= inside_lo[a] && x[a] < inside_hi[a]) {
+                continue;
+            }
             let before = norm2(p.velocity[k]);
             self.domain.wrap(&mut p.position[k], &mut p.velocity[k]);
             let after = norm2(p.velocity[k]);
@@ -528,10 +539,10 @@ impl Simulation {
             let lx = self.domain.upper[0] - self.domain.lower[0];
             le.offset -= lx * (le.offset / lx).round();
         }
-        let (cells, order) = neighbor::cell_order(&grid, &self.particles.position);
-        self.particles.permute(&order);
+        let (cells, order) = neighbor::cell_order(&grid, &self.particles.position, parallel);
+        self.particles.permute(&order, parallel);
         let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
-        drop((cells, order));
+        drop(cells);
 
         let p = &self.particles;
         let frozen = &p.frozen;
@@ -557,14 +568,18 @@ impl Simulation {
         let mut flips = Flips::default();
         if carry {
             dest.reserve_exact(contacts.total());
-            let index = p.index_of_id();
+            // New index of each old one (the re-sort put old particle order[k] at k).
+            let mut index = vec![0u32; n];
+            for (k, &old) in order.iter().enumerate() {
+                index[old as usize] = k as u32;
+            }
             for i in 0..previous.start.len().saturating_sub(1) {
                 for e in previous.start[i] as usize..previous.start[i + 1] as usize {
                     if !previous.active[e] {
                         continue;
                     }
-                    let ia = index[old_ids[i] as usize] as usize;
-                    let ib = index[old_ids[previous.partner[e] as usize] as usize] as usize;
+                    let ia = index[i] as usize;
+                    let ib = index[previous.partner[e] as usize] as usize;
                     let (lo, hi) = (ia.min(ib), ia.max(ib));
                     let row = list.start[lo] as usize..list.start[lo + 1] as usize;
                     match row.into_iter().find(|&s| list.partner[s] as usize == hi) {
@@ -578,7 +593,7 @@ impl Simulation {
                 }
             }
         }
-        drop((old_ids, previous));
+        drop((order, previous));
         // Rank of a touching slot: the touching slots before its block of 64, then those before it in the block.
         let blocks: Vec<u32> = active
             .chunks(64)
