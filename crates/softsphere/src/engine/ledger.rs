@@ -1,7 +1,10 @@
 //! Energy ledger, contact statistics and the observation of a state.
 //!
 //! Work of each kind of force is accumulated with the trapezoid rule in the forces and the mid-step velocities by which
-//! velocity Verlet moves the particles. The contacts' energy balance then gives what they dissipated:
+//! velocity Verlet moves the particles; for the contacts on the mobile particles that is exactly what the kicks add to
+//! their kinetic energy besides gravity's work, so it is booked from the kinetic energy where velocities are at whole
+//! steps (observed steps and the end of a run) instead of particle by particle in every kick. The contacts' energy
+//! balance then gives what they dissipated:
 //! `dissipated = boundary work on contacts - contact work on the particles - change of stored elastic energy`, and the normal part
 //! comes from each contact's own `F d(delta)`. Kinetic + elastic + dissipated - gravity work - boundary work stays
 //! equal to its initial value to the accuracy of the integrator.
@@ -74,7 +77,7 @@ impl ContactStats {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Ledger {
     pub started: bool,
-    /// Work of contact forces and torques on the mobile particles.
+    /// Work of contact forces and torques on the mobile particles (booked where velocities are at whole steps).
     pub work_contact: f64,
     pub work_gravity: f64,
     /// Work of moving walls, driven (frozen) particles and the Lees-Edwards images on the contacts.

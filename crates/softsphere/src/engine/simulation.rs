@@ -149,6 +149,12 @@ pub struct Simulation {
     forces_valid: bool,
     #[serde(skip)]
     pub timings: PhaseTimes,
+    /// Kinetic energy of the mobile particles and the ledger's crossing work at the last settlement of the contact
+    /// work, and gravity's work since (set at the start of every run, from the state: not in checkpoints).
+    #[serde(skip)]
+    settled: (f64, f64),
+    #[serde(skip)]
+    unsettled_gravity: f64,
     /// The next contact force and torque, accumulated here and swapped in (each chunk of rows owns its part).
     #[serde(skip)]
     accumulated: (Vec<Vec3>, Vec<Vec3>),
@@ -226,6 +232,8 @@ impl Simulation {
             predict_velocities: true,
             forces_valid: false,
             timings: PhaseTimes::default(),
+            settled: (0.0, 0.0),
+            unsettled_gravity: 0.0,
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
             pool: None,
@@ -701,17 +709,20 @@ impl Simulation {
     }
 
     /// A kick of `fraction` of a step with the current forces, then (if `drift`) a full drift, in chunks over the particles (in
-    /// parallel when `threads > 1`). The work is exact: the kinetic energy a kick adds is the force times the mean of
-    /// the velocities before and after (for driven particles, times their fixed velocity). Returns the contact,
-    /// gravity and boundary work and the largest squared displacement since the neighbour build.
-    fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64, f64), RunError> {
+    /// parallel when `threads > 1`). Returns the work of gravity (its force times the mean of the velocities
+    /// before and after the kick: m g . (v + v') dt / 2, summed as g . sum m (v + v') dt / 2), the work of the driven
+    /// (frozen) particles on their contacts (the force times their fixed velocity) and the largest squared
+    /// displacement since the neighbour build. The contacts' work on the mobile particles is what the kicks add to
+    /// their kinetic energy besides gravity's: the run takes it from the kinetic energy where velocities are at
+    /// whole steps (`settle_contact_work`), not particle by particle here.
+    fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64), RunError> {
         let clock = Instant::now();
         let result = self.kick_particles(fraction, drift);
         self.timings.integrate += clock.elapsed().as_secs_f64();
         result
     }
 
-    fn kick_particles(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64, f64), RunError> {
+    fn kick_particles(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64), RunError> {
         const CHUNK: usize = 2048;
         // `half` is this kick's length: half a step, or a whole one when two half kicks are fused.
         let half = fraction * self.time_step;
@@ -722,8 +733,11 @@ impl Simulation {
         let built = &self.neighbors.built_positions;
         let has_built = built.len() == p.position.len();
         let (fc, tc, mass, inv_m, inv_i, frozen) = (&p.contact_force, &p.contact_torque, &p.mass, &p.inv_mass, &p.inv_inertia, &p.frozen);
-        let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (f64, f64, f64, f64, Option<usize>) {
-            let (mut w_c, mut w_g, mut w_b, mut d2) = (0.0, 0.0, 0.0, 0.0f64);
+        let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (f64, f64, f64, Option<usize>) {
+            let (mut w_b, mut d2) = (0.0, 0.0f64);
+            // Sum of m (v + v') over the chunk (gravity's work), and of the new angular velocities (only whether it
+            // is finite).
+            let (mut momenta, mut spins) = ([0.0f64; 3], 0.0f64);
             let base = ci * CHUNK;
             let r = base..base + xs.len();
             let (fc, tc, mass, inv_m, inv_i, frozen) = (&fc[r.clone()], &tc[r.clone()], &mass[r.clone()], &inv_m[r.clone()], &inv_i[r.clone()], &frozen[r.clone()]);
@@ -740,11 +754,10 @@ impl Simulation {
                         w1[0] = 0.0;
                         w1[1] = 0.0;
                     }
-                    // Work: force times the mean velocity of the kick.
-                    let vm = [v[0] + v1[0], v[1] + v1[1], v[2] + v1[2]];
-                    let wm = [w[0] + w1[0], w[1] + w1[1], w[2] + w1[2]];
-                    w_c += (dot(f, vm) + dot(t, wm)) * (0.5 * half);
-                    w_g += mass * dot(g, vm) * (0.5 * half);
+                    momenta[0] += mass * (v[0] + v1[0]);
+                    momenta[1] += mass * (v[1] + v1[1]);
+                    momenta[2] += mass * (v[2] + v1[2]);
+                    spins += w1[0] + w1[1] + w1[2];
                     *v = v1;
                     *w = w1;
                 }
@@ -771,16 +784,16 @@ impl Simulation {
                     f64::INFINITY
                 };
             }
-            // A velocity that is not finite makes the work of its force (or of gravity) not finite: only then is
-            // the chunk searched for the first such particle.
-            let bad = if (w_c + w_g).is_finite() {
+            // A velocity that is not finite makes these sums not finite: only then is the chunk searched for the first
+            // such particle.
+            let bad = if (momenta[0] + momenta[1] + momenta[2] + spins).is_finite() {
                 None
             } else {
                 (0..xs.len()).find(|&o| !frozen[o] && !(vs[o][0] + vs[o][1] + vs[o][2] + ws[o][0] + ws[o][1] + ws[o][2]).is_finite()).map(|o| base + o)
             };
-            (w_c, w_g, w_b, d2, bad)
+            (dot(g, momenta) * (0.5 * half), w_b, d2, bad)
         };
-        let parts: Vec<(f64, f64, f64, f64, Option<usize>)> = if self.threads > 1 && p.position.len() > CHUNK {
+        let parts: Vec<(f64, f64, f64, Option<usize>)> = if self.threads > 1 && p.position.len() > CHUNK {
             p.position
                 .par_chunks_mut(CHUNK)
                 .zip(p.velocity.par_chunks_mut(CHUNK))
@@ -797,11 +810,11 @@ impl Simulation {
                 .map(|(ci, ((xs, vs), ws))| body(ci, xs, vs, ws))
                 .collect()
         };
-        if let Some(k) = parts.iter().find_map(|part| part.4) {
+        if let Some(k) = parts.iter().find_map(|part| part.3) {
             return Err(RunError::NotFinite { step: self.step, particle: self.particles.id[k], what: "velocity" });
         }
         // Summed in chunk order: the same result for any scheduling.
-        Ok(parts.into_iter().fold((0.0, 0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3.max(b.3))))
+        Ok(parts.into_iter().fold((0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2.max(b.2))))
     }
 
     /// Advances `steps` velocity-Verlet steps. `on_progress(sim)` is called every `report_every` steps and after
@@ -813,6 +826,9 @@ impl Simulation {
                 self.ledger.start(&self.stats, self.kinetic_energy() + self.rotational_energy());
             }
         }
+        // Velocities are at whole steps between runs (whatever changed them since is not the contacts' work).
+        self.settled = (self.mobile_kinetic(), self.ledger.work_crossing);
+        self.unsettled_gravity = 0.0;
         let clock = Instant::now();
         let before = self.timings;
         let result = if self.threads > 1 {
@@ -855,7 +871,7 @@ impl Simulation {
         let mut synced = true;
         for s in 0..steps {
             let n = self.particles.len();
-            let (w_c1, w_g1, w_b1, max_d2) = self.kick(if synced { 0.5 } else { 1.0 }, true)?;
+            let (w_g1, w_b1, max_d2) = self.kick(if synced { 0.5 } else { 1.0 }, true)?;
             synced = false;
             for w in self.walls.iter_mut() {
                 w.point = add(w.point, scale(w.velocity, dt));
@@ -898,12 +914,12 @@ impl Simulation {
             } else {
                 self.compute_forces_checked(false, full, true)?;
             }
-            let (w_c2, w_g2, w_b2) = if full {
-                let (c, g, b, _) = self.kick(0.5, false)?;
+            let (w_g2, w_b2) = if full {
+                let (g, b, _) = self.kick(0.5, false)?;
                 synced = true;
-                (c, g, b)
+                (g, b)
             } else {
-                (0.0, 0.0, 0.0)
+                (0.0, 0.0)
             };
             let mut w_b = w_b1 + w_b2;
             for w in &self.walls {
@@ -913,17 +929,34 @@ impl Simulation {
             if let Some(le) = self.domain.lees_edwards {
                 w_b += 0.5 * (self.stats.previous_shear_force + self.stats.shear_force) * le.shear_rate * ly * dt;
             }
-            self.ledger.work_contact += w_c1 + w_c2;
             self.ledger.work_gravity += w_g1 + w_g2;
+            self.unsettled_gravity += w_g1 + w_g2;
             self.ledger.work_boundary += w_b;
             self.ledger.normal_work += self.stats.normal_work;
             if full {
+                self.settle_contact_work();
                 if !on_progress(self) {
                     break;
                 }
             }
         }
         Ok(())
+    }
+
+    /// Mechanical energy of the mobile particles (translation and rotation), J: what the contact work is read from.
+    fn mobile_kinetic(&self) -> f64 {
+        self.kinetic_energy() + self.rotational_energy()
+    }
+
+    /// Books the contacts' work on the mobile particles since the last settlement, at a step where velocities are at
+    /// whole steps: the change of their kinetic energy less gravity's work and what sheared boundaries handed to
+    /// crossing particles (kinetic energy changes only in the kicks and in those crossings).
+    fn settle_contact_work(&mut self) {
+        let kinetic = self.mobile_kinetic();
+        let crossing = self.ledger.work_crossing - self.settled.1;
+        self.ledger.work_contact += (kinetic - self.settled.0) - self.unsettled_gravity - crossing;
+        self.settled = (kinetic, self.ledger.work_crossing);
+        self.unsettled_gravity = 0.0;
     }
 
     /// Total force on particle slot k (contacts and gravity), N.
