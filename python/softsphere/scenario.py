@@ -1156,6 +1156,9 @@ def run_scenario(scenario: Scenario, *, steps: int | None = None, time: float | 
             writer.at_step(s.step_count)
             spent += _time.perf_counter() - t
 
+        # The stepping alone is timed: the first neighbour list and forces of the state are its setup (as LAMMPS'
+        # loop time leaves out its setup).
+        sim.prepare()
         phases0 = dict(sim._engine.timings)
         rebuilds0 = sim._engine.rebuilds
         t0 = _time.perf_counter()

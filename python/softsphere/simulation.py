@@ -212,6 +212,12 @@ class Simulation:
         self._ready = False
 
     # --- running ---
+    def prepare(self):
+        """Builds the neighbour list and evaluates the forces of the current state if it is new or changed: what
+        the next ``run`` would do before its first step (LAMMPS' setup). Lets a caller time the stepping alone."""
+        self._prepare()
+        self._engine.prepare()
+
     def run(self, steps=None, time=None, progress=True, callback=None, every=None):
         """Advances ``steps`` steps or ``time`` seconds (the GIL is released while Rust runs). ``progress`` shows
         steps/s and the ETA on stderr; ``callback(sim)`` is called every ``every`` steps (default: 1 % of the run)

@@ -222,6 +222,13 @@ impl PyEngine {
         self.sim.model.clone().into()
     }
 
+    /// The neighbour list and forces of the current state, if the state is new or changed (what the next run
+    /// would do before its first step), with the GIL released.
+    fn prepare(&mut self, py: Python<'_>) -> PyResult<()> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.prepare()).map_err(run_error)
+    }
+
     /// Advances `steps` steps with the GIL released.
     fn run(&mut self, py: Python<'_>, steps: u64) -> PyResult<()> {
         let sim = &mut self.sim;

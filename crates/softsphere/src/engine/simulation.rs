@@ -817,15 +817,22 @@ impl Simulation {
         Ok(parts.into_iter().fold((0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2.max(b.2))))
     }
 
-    /// Advances `steps` velocity-Verlet steps. `on_progress(sim)` is called every `report_every` steps and after
-    /// the last; returning false stops the run after that step.
-    pub fn run<F: FnMut(&Simulation) -> bool + Send>(&mut self, steps: u64, report_every: u64, on_progress: F) -> std::result::Result<(), RunError> {
+    /// What a run does before its first step, when the state is new or changed: the neighbour list and the forces
+    /// of the current state (LAMMPS' setup, which its loop time leaves out), and the ledger's starting energies.
+    pub fn prepare(&mut self) -> std::result::Result<(), RunError> {
         if !self.forces_valid {
             self.compute_forces()?;
             if !self.ledger.started {
                 self.ledger.start(&self.stats, self.kinetic_energy() + self.rotational_energy());
             }
         }
+        Ok(())
+    }
+
+    /// Advances `steps` velocity-Verlet steps. `on_progress(sim)` is called every `report_every` steps and after
+    /// the last; returning false stops the run after that step.
+    pub fn run<F: FnMut(&Simulation) -> bool + Send>(&mut self, steps: u64, report_every: u64, on_progress: F) -> std::result::Result<(), RunError> {
+        self.prepare()?;
         // Velocities are at whole steps between runs (whatever changed them since is not the contacts' work).
         self.settled = (self.mobile_kinetic(), self.ledger.work_crossing);
         self.unsettled_gravity = 0.0;
