@@ -49,12 +49,12 @@ def print_timing(rows, steps, run_dir, what="the runs"):
     """The timing table; rows are (label, result or None) with atoms, steps, wall_seconds, atom_steps_per_second."""
     print(f"Timing ({steps} steps; load average before {what}: {os.environ.get('LOAD_BEFORE', '?')}, "
           f"on {os.cpu_count()} CPUs)")
-    print("{:<22} {:>8} {:>7} {:>10} {:>18}".format("run", "atoms", "steps", "seconds", "Matom-steps/s"))
+    print("{:<26} {:>8} {:>7} {:>10} {:>18}".format("run", "atoms", "steps", "seconds", "Matom-steps/s"))
     for label, res in rows:
         if res is None:
-            print(f"{label:<22} {'failed':>8}")
+            print(f"{label:<26} {'failed':>8}")
         else:
-            print("{:<22} {:>8} {:>7} {:>10.3f} {:>18.3f}".format(
+            print("{:<26} {:>8} {:>7} {:>10.3f} {:>18.3f}".format(
                 label, res["atoms"], res["steps"], res["wall_seconds"], res["atom_steps_per_second"] / 1e6))
     print(f"(run directory with inputs, logs and outputs: {run_dir})")
     print()

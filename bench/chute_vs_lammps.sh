@@ -14,7 +14,8 @@
 #      mean velocity of the non-frozen (type 1, group `active`) atoms; the 2-rank input also gets `processors * * 1`
 #      (before read_data) so that the box is only split in x and y;
 #   3. runs LAMMPS on 1 rank, softsphere on 1 thread, LAMMPS on 2 ranks (mpirun from the mpich wheel), softsphere
-#      on 2 threads; softsphere is `$REPO/.venv/bin/softsphere run examples/chute.toml --data <data.chute>
+#      on 2 threads, that round $CHUTE_REPEATS times (default 3), and takes each code's fastest run of each (single
+#      runs on a shared host are off by up to 15 %, more often for one code than the other); softsphere is `$REPO/.venv/bin/softsphere run examples/chute.toml --data <data.chute>
 #      --steps $STEPS --threads N --json`, which prints one JSON object (atoms, steps, wall_seconds,
 #      atom_steps_per_second, kinetic_energy_per_atom, mean_velocity);
 #   4. prints the kinetic energy per non-frozen atom (translational, 1/2 m v^2 with m = density * pi d^3 / 6, the
@@ -29,6 +30,7 @@
 #   SOFTSPHERE_BIN          softsphere executable (default $REPO/.venv/bin/softsphere)
 #   CHUTE_RUN_DIR           scratch run directory, kept afterwards (default: a new mktemp -d under /tmp)
 #   CHUTE_STEPS             steps per run (default 1000)
+#   CHUTE_REPEATS           rounds of the four runs (default 3); every run's rate is printed, the fastest compared
 #
 # Exit status: 0 when all four runs gave numbers, 1 otherwise (the summary lines are printed either way).
 set -u -o pipefail
@@ -37,6 +39,7 @@ REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 VENV=${SOFTSPHERE_LAMMPS_VENV:-/tmp/softsphere-lammps-venv}
 SOFTSPHERE=${SOFTSPHERE_BIN:-$REPO/.venv/bin/softsphere}
 STEPS=${CHUTE_STEPS:-1000}
+REPEATS=${CHUTE_REPEATS:-3}
 RUN_DIR=${CHUTE_RUN_DIR:-$(mktemp -d /tmp/softsphere-chute.XXXXXX)}
 mkdir -p "$RUN_DIR"
 RUN_DIR=$(cd "$RUN_DIR" && pwd)
@@ -79,39 +82,41 @@ EOF
 fi
 
 # ---------------------------------------------------------------------------------------------- 3. runs
-run_lammps() {  # $1 = ranks
-    local n=$1 out="$RUN_DIR/lammps.np$1.out"
-    if (( ! lammps_ok )); then echo "LAMMPS was not installed" >"$RUN_DIR/lammps.np$n.fail"; return; fi
-    log "LAMMPS, $n rank(s), $STEPS steps ..."
+run_lammps() {  # $1 = ranks, $2 = round
+    local n=$1 name="lammps.np$1.r$2"
+    local out="$RUN_DIR/$name.out"
+    if (( ! lammps_ok )); then echo "LAMMPS was not installed" >"$RUN_DIR/$name.fail"; return; fi
+    log "LAMMPS, $n rank(s), $STEPS steps (round $2) ..."
     local rc
     ( cd "$RUN_DIR" &&
-      if (( n == 1 )); then "$VENV/bin/lmp" -in in.chute.np1 -log "log.np1.lammps";
-      else "$VENV/bin/mpirun" -np "$n" "$VENV/bin/lmp" -in in.chute.np2 -log "log.np$n.lammps"; fi ) >"$out" 2>&1
+      if (( n == 1 )); then "$VENV/bin/lmp" -in in.chute.np1 -log "log.np1.r$2.lammps";
+      else "$VENV/bin/mpirun" -np "$n" "$VENV/bin/lmp" -in in.chute.np2 -log "log.np$n.r$2.lammps"; fi ) >"$out" 2>&1
     rc=$?
     if (( rc != 0 )); then
-        { echo "lmp exited with status $rc; last lines of $out:"; tail -n 5 "$out"; } >"$RUN_DIR/lammps.np$n.fail"
+        { echo "lmp exited with status $rc; last lines of $out:"; tail -n 5 "$out"; } >"$RUN_DIR/$name.fail"
     fi
 }
 
-run_softsphere() {  # $1 = threads
-    local n=$1 out="$RUN_DIR/softsphere.t$1.json" err="$RUN_DIR/softsphere.t$1.err"
+run_softsphere() {  # $1 = threads, $2 = round
+    local n=$1 name="softsphere.t$1.r$2"
+    local out="$RUN_DIR/$name.json" err="$RUN_DIR/$name.err"
     if [[ ! -x "$SOFTSPHERE" ]]; then
-        echo "no softsphere executable at $SOFTSPHERE (run 'make build' first)" >"$RUN_DIR/softsphere.t$n.fail"; return
+        echo "no softsphere executable at $SOFTSPHERE (run 'make build' first)" >"$RUN_DIR/$name.fail"; return
     fi
     if [[ ! -f "$REPO/examples/chute.toml" ]]; then
-        echo "no $REPO/examples/chute.toml" >"$RUN_DIR/softsphere.t$n.fail"; return
+        echo "no $REPO/examples/chute.toml" >"$RUN_DIR/$name.fail"; return
     fi
     if [[ ! -f "$RUN_DIR/data.chute" ]]; then
-        echo "no data.chute (the LAMMPS wheel was not installed)" >"$RUN_DIR/softsphere.t$n.fail"; return
+        echo "no data.chute (the LAMMPS wheel was not installed)" >"$RUN_DIR/$name.fail"; return
     fi
-    log "softsphere, $n thread(s), $STEPS steps ..."
+    log "softsphere, $n thread(s), $STEPS steps (round $2) ..."
     local rc
     ( cd "$REPO" && "$SOFTSPHERE" run examples/chute.toml --data "$RUN_DIR/data.chute" --steps "$STEPS" \
         --threads "$n" --json ) >"$out" 2>"$err"
     rc=$?
     if (( rc != 0 )); then
         { echo "softsphere exited with status $rc; last lines of its stderr:"; tail -n 5 "$err"; } \
-            >"$RUN_DIR/softsphere.t$n.fail"
+            >"$RUN_DIR/$name.fail"
     fi
 }
 
@@ -120,22 +125,24 @@ rm -f "$RUN_DIR"/*.fail
 LOAD_BEFORE=$(cut -d" " -f1-3 /proc/loadavg 2>/dev/null || echo "?")
 export LOAD_BEFORE
 # Interleaved, so that a slow phase of the machine hits both codes alike.
-run_lammps 1
-run_softsphere 1
-run_lammps 2
-run_softsphere 2
+for (( round = 1; round <= REPEATS; round++ )); do
+    run_lammps 1 "$round"
+    run_softsphere 1 "$round"
+    run_lammps 2 "$round"
+    run_softsphere 2 "$round"
+done
 
 # ---------------------------------------------------------------------------------------------- 4. report
-"$PY" - "$RUN_DIR" "$STEPS" "$REPO/bench" <<'PYEOF'
+"$PY" - "$RUN_DIR" "$STEPS" "$REPO/bench" "$REPEATS" <<'PYEOF'
 import math, os, re, sys
 
-run_dir, steps = sys.argv[1], int(sys.argv[2])
+run_dir, steps, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[4])
 sys.path.insert(0, sys.argv[3])
 from bench_report import failure, lammps_loop, print_ratios, print_timing, softsphere_json
 
 
-def lammps(n):
-    name = f"lammps.np{n}"
+def lammps(n, r):
+    name = f"lammps.np{n}.r{r}"
     why = failure(run_dir, name)
     if why:
         return None, why
@@ -148,8 +155,8 @@ def lammps(n):
             "mean_velocity": [float(res[3]), float(res[4]), float(res[5])]}, None
 
 
-def softsphere(n):
-    data, why = softsphere_json(run_dir, f"softsphere.t{n}")
+def softsphere(n, r):
+    data, why = softsphere_json(run_dir, f"softsphere.t{n}.r{r}")
     if why:
         return None, why
     try:
@@ -167,10 +174,16 @@ def softsphere(n):
     return out, None
 
 
+# Every round's result; each code's fastest run of each kind is the one compared (and whose state is shown).
+rounds = {}
+for r in range(1, repeats + 1):
+    for n in (1, 2):
+        rounds.setdefault(("lammps", n), []).append(lammps(n, r))
+        rounds.setdefault(("softsphere", n), []).append(softsphere(n, r))
 runs = {}
-for n in (1, 2):
-    runs[("lammps", n)] = lammps(n)
-    runs[("softsphere", n)] = softsphere(n)
+for key, results in rounds.items():
+    good = [res for res, _ in results if res is not None]
+    runs[key] = (max(good, key=lambda res: res["atom_steps_per_second"]), None) if good else results[0]
 
 for (code, n), (res, why) in runs.items():
     if why:
@@ -228,8 +241,10 @@ for n, (s, l) in ((1, (S1, L1)), (2, (S2, L2))):
             print(f"warning: softsphere counts {s['atoms']} atoms, LAMMPS {l['atoms']}")
 
 print()
-print_timing([(f"LAMMPS {n} rank{'s' if n > 1 else ''}" if code == "lammps" else f"softsphere {n} thread{'s' if n > 1 else ''}", res)
-              for (code, n), (res, _) in runs.items()], steps, run_dir)
+print_timing([(f"LAMMPS {n} rank{'s' if n > 1 else ''} r{r + 1}" if code == "lammps"
+               else f"softsphere {n} thread{'s' if n > 1 else ''} r{r + 1}", res)
+              for (code, n), results in rounds.items() for r, (res, _) in enumerate(results)], steps, run_dir)
+print(f"Compared below: each code's fastest of its {repeats} run(s) of each kind.")
 ok = all(res is not None for res, _ in runs.values())
 print_ratios([(n, runs[("softsphere", n)][0], runs[("lammps", n)][0]) for n in (1, 2)])
 sys.exit(0 if ok else 1)
