@@ -657,19 +657,38 @@ impl Simulation {
         if !ns.valid || ns.built_positions.len() != self.particles.len() {
             return true;
         }
-        let max_d2 = self.particles.position.iter().zip(&ns.built_positions).map(|(x, x0)| norm2(sub(*x, *x0))).fold(0.0, f64::max);
-        self.needs_rebuild_after(max_d2.sqrt())
+        let mut moved = Displacements::NONE;
+        for (x, x0) in self.particles.position.iter().zip(&ns.built_positions) {
+            moved.include(sub(*x, *x0));
+        }
+        self.needs_rebuild_after(&moved)
     }
 
     /// The same, given the largest particle displacement since the build (m).
-    fn needs_rebuild_after(&self, max_disp: f64) -> bool {
+    ///
+    /// A pair left out of the list was at least r_i + r_j + skin apart (a particle and a wall it is not listed
+    /// with: r + skin); it can touch only after the two have moved by more than the skin relative to each other.
+    /// Two bounds on that, and the list is kept while either says it cannot have happened: the classic one, twice
+    /// the largest displacement (so the list is rebuilt only when a particle has moved more than half the skin);
+    /// and the spread of the displacements, two of which differ by at most the diagonal of the box that holds
+    /// them all. A flow that carries every particle along (a chute: all downhill, the base at rest) keeps its list
+    /// about twice as long by the second. Lees-Edwards images move by the offset's change besides.
+    fn needs_rebuild_after(&self, moved: &Displacements) -> bool {
         let ns = &self.neighbors;
         if !ns.valid {
             return true;
         }
-        let wall_disp = self.walls.iter().zip(&ns.built_wall_points).map(|(w, p0)| norm2(sub(w.point, *p0)).sqrt()).fold(0.0, f64::max);
         let shear_disp = self.domain.lees_edwards.map_or(0.0, |le| (le.offset - ns.built_offset).abs());
-        max_disp + 0.5 * (wall_disp + shear_disp) > 0.5 * self.skin
+        let wall_moves = || self.walls.iter().zip(&ns.built_wall_points).map(|(w, p0)| sub(w.point, *p0));
+        let wall_disp = wall_moves().map(|m| norm2(m).sqrt()).fold(0.0, f64::max);
+        let classic = moved.largest + 0.5 * (wall_disp + shear_disp) > 0.5 * self.skin;
+        if !classic {
+            return false;
+        }
+        let (centre, half_diagonal) = moved.centre_and_reach();
+        let pairs = 2.0 * half_diagonal + shear_disp > self.skin;
+        let walls = wall_moves().any(|m| norm2(sub(centre, m)).sqrt() + half_diagonal > self.skin);
+        pairs || walls
     }
 
     /// Evaluates all forces and torques at the current positions; velocity-dependent laws see `predicted`
@@ -715,14 +734,14 @@ impl Simulation {
     /// displacement since the neighbour build. The contacts' work on the mobile particles is what the kicks add to
     /// their kinetic energy besides gravity's: the run takes it from the kinetic energy where velocities are at
     /// whole steps (`settle_contact_work`), not particle by particle here.
-    fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64), RunError> {
+    fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, Displacements), RunError> {
         let clock = Instant::now();
         let result = self.kick_particles(fraction, drift);
         self.timings.integrate += clock.elapsed().as_secs_f64();
         result
     }
 
-    fn kick_particles(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, f64), RunError> {
+    fn kick_particles(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, Displacements), RunError> {
         const CHUNK: usize = 2048;
         // `half` is this kick's length: half a step, or a whole one when two half kicks are fused.
         let half = fraction * self.time_step;
@@ -733,8 +752,9 @@ impl Simulation {
         let built = &self.neighbors.built_positions;
         let has_built = built.len() == p.position.len();
         let (fc, tc, mass, inv_m, inv_i, frozen) = (&p.contact_force, &p.contact_torque, &p.mass, &p.inv_mass, &p.inv_inertia, &p.frozen);
-        let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (f64, f64, f64, Option<usize>) {
-            let (mut w_b, mut d2) = (0.0, 0.0f64);
+        let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (f64, f64, Displacements, Option<usize>) {
+            let mut w_b = 0.0;
+            let mut moved = Displacements::NONE;
             // Sum of m (v + v') over the chunk (gravity's work), and of the new angular velocities (only whether it
             // is finite).
             let (mut momenta, mut spins) = ([0.0f64; 3], 0.0f64);
@@ -769,20 +789,13 @@ impl Simulation {
                 }
             }
             if drift {
-                d2 = if has_built {
-                    // A compare, not f64::max, whose NaN handling chains several instructions per particle (same
-                    // result: a squared distance is NaN only with a position the kick then reports).
-                    let mut m = 0.0f64;
+                if has_built {
                     for (x, b) in xs.iter().zip(&built[r]) {
-                        let d = norm2(sub(*x, *b));
-                        if d > m {
-                            m = d;
-                        }
+                        moved.include(sub(*x, *b));
                     }
-                    m
                 } else {
-                    f64::INFINITY
-                };
+                    moved = Displacements::UNKNOWN;
+                }
             }
             // A velocity that is not finite makes these sums not finite: only then is the chunk searched for the first
             // such particle.
@@ -791,9 +804,9 @@ impl Simulation {
             } else {
                 (0..xs.len()).find(|&o| !frozen[o] && !(vs[o][0] + vs[o][1] + vs[o][2] + ws[o][0] + ws[o][1] + ws[o][2]).is_finite()).map(|o| base + o)
             };
-            (dot(g, momenta) * (0.5 * half), w_b, d2, bad)
+            (dot(g, momenta) * (0.5 * half), w_b, moved, bad)
         };
-        let parts: Vec<(f64, f64, f64, Option<usize>)> = if self.threads > 1 && p.position.len() > CHUNK {
+        let parts: Vec<(f64, f64, Displacements, Option<usize>)> = if self.threads > 1 && p.position.len() > CHUNK {
             p.position
                 .par_chunks_mut(CHUNK)
                 .zip(p.velocity.par_chunks_mut(CHUNK))
@@ -814,7 +827,7 @@ impl Simulation {
             return Err(RunError::NotFinite { step: self.step, particle: self.particles.id[k], what: "velocity" });
         }
         // Summed in chunk order: the same result for any scheduling.
-        Ok(parts.into_iter().fold((0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2.max(b.2))))
+        Ok(parts.into_iter().fold((0.0, 0.0, Displacements::NONE), |a, b| (a.0 + b.0, a.1 + b.1, a.2.merged(&b.2))))
     }
 
     /// What a run does before its first step, when the state is new or changed: the neighbour list and the forces
@@ -878,7 +891,7 @@ impl Simulation {
         let mut synced = true;
         for s in 0..steps {
             let n = self.particles.len();
-            let (w_g1, w_b1, max_d2) = self.kick(if synced { 0.5 } else { 1.0 }, true)?;
+            let (w_g1, w_b1, moved) = self.kick(if synced { 0.5 } else { 1.0 }, true)?;
             synced = false;
             for w in self.walls.iter_mut() {
                 w.point = add(w.point, scale(w.velocity, dt));
@@ -894,7 +907,7 @@ impl Simulation {
             let last = s + 1 == steps;
             let full = last || (report_every > 0 && self.step % report_every == 0);
             // Rebuild (which wraps velocities across sheared boundaries and re-sorts) before any prediction.
-            if self.needs_rebuild_after(max_d2.sqrt()) {
+            if self.needs_rebuild_after(&moved) {
                 self.rebuild()?;
             }
             if self.predict_velocities {
@@ -1181,6 +1194,67 @@ fn touching_pair<M: NormalModel, R: Record>(
     }
     if ky != 0 {
         st.shear_force -= ky as f64 * cf.on_j[0];
+    }
+}
+
+/// The particles' displacements since the neighbour build: the largest (m) and the box holding them all (per axis,
+/// m). Extremes by compare, not f64::max/min, whose NaN handling chains several instructions per particle (a NaN
+/// position is the kick's to report).
+#[derive(Debug, Clone, Copy)]
+struct Displacements {
+    largest2: f64,
+    largest: f64,
+    lo: Vec3,
+    hi: Vec3,
+}
+
+impl Displacements {
+    const NONE: Displacements = Displacements { largest2: 0.0, largest: 0.0, lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+    /// No list to measure from: anything may have moved anywhere.
+    const UNKNOWN: Displacements =
+        Displacements { largest2: f64::INFINITY, largest: f64::INFINITY, lo: [f64::NEG_INFINITY; 3], hi: [f64::INFINITY; 3] };
+
+    #[inline(always)]
+    fn include(&mut self, d: Vec3) {
+        let d2 = norm2(d);
+        if d2 > self.largest2 {
+            self.largest2 = d2;
+            self.largest = d2.sqrt();
+        }
+        for a in 0..3 {
+            if d[a] < self.lo[a] {
+                self.lo[a] = d[a];
+            }
+            if d[a] > self.hi[a] {
+                self.hi[a] = d[a];
+            }
+        }
+    }
+
+    fn merged(&self, o: &Displacements) -> Displacements {
+        let mut m = *self;
+        if o.largest2 > m.largest2 {
+            (m.largest2, m.largest) = (o.largest2, o.largest);
+        }
+        for a in 0..3 {
+            m.lo[a] = if o.lo[a] < m.lo[a] { o.lo[a] } else { m.lo[a] };
+            m.hi[a] = if o.hi[a] > m.hi[a] { o.hi[a] } else { m.hi[a] };
+        }
+        m
+    }
+
+    /// The centre of the box of displacements and half its diagonal: every displacement is within that of the
+    /// centre (none: the origin and 0).
+    fn centre_and_reach(&self) -> (Vec3, f64) {
+        let mut centre = [0.0; 3];
+        let mut half2 = 0.0;
+        for a in 0..3 {
+            if self.hi[a] >= self.lo[a] {
+                centre[a] = 0.5 * (self.lo[a] + self.hi[a]);
+                half2 += (0.5 * (self.hi[a] - self.lo[a])).powi(2);
+            }
+        }
+        (centre, half2.sqrt())
     }
 }
 
