@@ -672,7 +672,9 @@ impl Simulation {
     /// the largest displacement (so the list is rebuilt only when a particle has moved more than half the skin);
     /// and the spread of the displacements, two of which differ by at most the diagonal of the box that holds
     /// them all. A flow that carries every particle along (a chute: all downhill, the base at rest) keeps its list
-    /// about twice as long by the second. Lees-Edwards images move by the offset's change besides.
+    /// about twice as long by the second. Lees-Edwards images move by the offset's change besides. Once a particle
+    /// has moved a whole skin the list is rebuilt anyway, which wraps positions into the box: what a user reads
+    /// stays within a skin of it (a uniformly moving packing would otherwise never be rebuilt).
     fn needs_rebuild_after(&self, moved: &Displacements) -> bool {
         let ns = &self.neighbors;
         if !ns.valid {
@@ -688,7 +690,7 @@ impl Simulation {
         let (centre, half_diagonal) = moved.centre_and_reach();
         let pairs = 2.0 * half_diagonal + shear_disp > self.skin;
         let walls = wall_moves().any(|m| norm2(sub(centre, m)).sqrt() + half_diagonal > self.skin);
-        pairs || walls
+        pairs || walls || moved.largest > self.skin
     }
 
     /// Evaluates all forces and torques at the current positions; velocity-dependent laws see `predicted`

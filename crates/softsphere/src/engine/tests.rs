@@ -679,3 +679,62 @@ fn largest_pair_hertz_stiffness_bounds_every_pair() {
     let steel_pair_at_largest_radii = 4.0 / 3.0 * 0.5 * steel.plane_strain_modulus() * (1e-3f64 * 2e-3 / 3e-3).sqrt();
     assert!((bound / steel_pair_at_largest_radii - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn the_list_holds_every_touching_pair_while_the_flow_carries_the_particles_along() {
+    // The list is kept while the spread of the displacements proves that no pair left out can have come within
+    // reach. A dense gas drifting fast along x with a shear-like spread of speeds in z: after every step, each pair
+    // that overlaps (brute force, all images) must be in the list; the list lasts longer than the classic criterion
+    // (twice the largest displacement) would let it, and a uniform drift never outlasts one skin of travel.
+    let r = 1e-3;
+    let model: AnyNormalModel = LinearSpring { stiffness: 1e4 }.into();
+    let mut sim = gas(model, 3, 300, 0.02, r, 17);
+    let dt = contact_time(&sim, 1.0) / 50.0;
+    sim.set_time_step(dt).unwrap();
+    let skin = sim.skin;
+    let (lower, upper) = (sim.domain.lower, sim.domain.upper);
+    for k in 0..sim.particles.len() {
+        let z = (sim.particles.position[k][2] - lower[2]) / (upper[2] - lower[2]);
+        sim.particles.velocity[k][0] += 20.0 + 2.0 * z;
+    }
+    sim.invalidate_forces();
+    let (mut classic_would, mut steps_since) = (0usize, 0usize);
+    let mut listed_max = 0usize;
+    let rebuilds0 = sim.rebuilds;
+    for step in 0..600 {
+        let before = sim.rebuilds;
+        sim.run(1, 0, |_| true).unwrap();
+        if sim.rebuilds != before {
+            listed_max = listed_max.max(steps_since);
+            steps_since = 0;
+        } else {
+            steps_since += 1;
+        }
+        let p = &sim.particles;
+        let ns = &sim.neighbors;
+        let largest = p.position.iter().zip(&ns.built_positions).map(|(x, b)| norm2(sub(*x, *b)).sqrt()).fold(0.0, f64::max);
+        if largest > 0.5 * skin {
+            classic_would += 1;
+        }
+        assert!(largest <= skin, "step {step}: a particle moved {largest} m since the build, over a skin ({skin} m)");
+        let mut listed = std::collections::HashSet::new();
+        for i in 0..p.len() {
+            for s in ns.start[i] as usize..ns.start[i + 1] as usize {
+                listed.insert((i, ns.partner[s] as usize));
+            }
+        }
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                for code in 0..27u8 {
+                    let (sh, _) = sim.domain.image_shift(super::domain::Image(code));
+                    let d = [p.position[j][0] + sh[0] - p.position[i][0], p.position[j][1] + sh[1] - p.position[i][1], p.position[j][2] + sh[2] - p.position[i][2]];
+                    if norm2(d) < (p.radius[i] + p.radius[j]).powi(2) {
+                        assert!(listed.contains(&(i, j)), "step {step}: touching pair {i} {j} (image {code}) not listed");
+                    }
+                }
+            }
+        }
+    }
+    assert!(classic_would > 50, "the classic criterion would have rebuilt more often ({classic_would} steps past it)");
+    assert!(sim.rebuilds > rebuilds0 + 1 && listed_max > 0, "rebuilds {} -> {}", rebuilds0, sim.rebuilds);
+}
