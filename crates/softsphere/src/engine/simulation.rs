@@ -1418,14 +1418,10 @@ impl PairLoop<'_> {
             let (torque, tail_t) = std::mem::take(&mut rest_t).split_at_mut(w[1] - w[0]);
             let (virial, tail_v) = if full { std::mem::take(&mut rest_v).split_at_mut(w[1] - w[0]) } else { (&mut [][..], &mut [][..]) };
             (rest_active, rest_f, rest_t, rest_v, offset) = (tail_a, tail_f, tail_t, tail_v, hi);
-            s.0.clear();
+            // Sized here (allocated by this thread), zeroed by the chunk's own thread.
             s.0.resize(reach, [0.0; 3]);
-            s.1.clear();
             s.1.resize(reach, [0.0; 3]);
-            s.2.clear();
-            if full {
-                s.2.resize(reach, [0.0; 9]);
-            }
+            s.2.resize(if full { reach } else { 0 }, [0.0; 9]);
             let sum = Accumulator {
                 first: w[0],
                 end: w[1],
@@ -1457,6 +1453,9 @@ impl PairLoop<'_> {
         let work = |(i0, i1, active, mut history, mut sum): (usize, usize, &mut [bool], InPlace<R>, Accumulator)| -> (ContactStats, Rewritten<R>) {
             sum.force.iter_mut().for_each(|f| *f = [0.0; 3]);
             sum.torque.iter_mut().for_each(|t| *t = [0.0; 3]);
+            sum.spill_force.iter_mut().for_each(|f| *f = [0.0; 3]);
+            sum.spill_torque.iter_mut().for_each(|t| *t = [0.0; 3]);
+            sum.spill_virial.iter_mut().for_each(|v| *v = [0.0; 9]);
             let mut st = ContactStats::default();
             let base = start[i0] as usize;
             // Most listed pairs do not touch: the scan keeps the row's slices and the particle arrays in registers
