@@ -683,14 +683,14 @@ impl Simulation {
         let shear_disp = self.domain.lees_edwards.map_or(0.0, |le| (le.offset - ns.built_offset).abs());
         let wall_moves = || self.walls.iter().zip(&ns.built_wall_points).map(|(w, p0)| sub(w.point, *p0));
         let wall_disp = wall_moves().map(|m| norm2(m).sqrt()).fold(0.0, f64::max);
-        let classic = moved.largest + 0.5 * (wall_disp + shear_disp) > 0.5 * self.skin;
+        let classic = moved.largest() + 0.5 * (wall_disp + shear_disp) > 0.5 * self.skin;
         if !classic {
             return false;
         }
         let (centre, half_diagonal) = moved.centre_and_reach();
         let pairs = 2.0 * half_diagonal + shear_disp > self.skin;
         let walls = wall_moves().any(|m| norm2(sub(centre, m)).sqrt() + half_diagonal > self.skin);
-        pairs || walls || moved.largest > self.skin
+        pairs || walls || moved.largest() > self.skin
     }
 
     /// Evaluates all forces and torques at the current positions; velocity-dependent laws see `predicted`
@@ -1199,29 +1199,31 @@ fn touching_pair<M: NormalModel, R: Record>(
     }
 }
 
-/// The particles' displacements since the neighbour build: the largest (m) and the box holding them all (per axis,
-/// m). Extremes by compare, not f64::max/min, whose NaN handling chains several instructions per particle (a NaN
+/// The particles' displacements since the neighbour build: the largest and the box holding them all (per axis, m). Extremes by compare, not f64::max/min, whose NaN handling chains several instructions per particle (a NaN
 /// position is the kick's to report).
 #[derive(Debug, Clone, Copy)]
 struct Displacements {
+    /// The largest, squared (m^2).
     largest2: f64,
-    largest: f64,
     lo: Vec3,
     hi: Vec3,
 }
 
 impl Displacements {
-    const NONE: Displacements = Displacements { largest2: 0.0, largest: 0.0, lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+    const NONE: Displacements = Displacements { largest2: 0.0, lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
     /// No list to measure from: anything may have moved anywhere.
-    const UNKNOWN: Displacements =
-        Displacements { largest2: f64::INFINITY, largest: f64::INFINITY, lo: [f64::NEG_INFINITY; 3], hi: [f64::INFINITY; 3] };
+    const UNKNOWN: Displacements = Displacements { largest2: f64::INFINITY, lo: [f64::NEG_INFINITY; 3], hi: [f64::INFINITY; 3] };
+
+    /// The largest displacement, m.
+    fn largest(&self) -> f64 {
+        self.largest2.sqrt()
+    }
 
     #[inline(always)]
     fn include(&mut self, d: Vec3) {
         let d2 = norm2(d);
         if d2 > self.largest2 {
             self.largest2 = d2;
-            self.largest = d2.sqrt();
         }
         for a in 0..3 {
             if d[a] < self.lo[a] {
@@ -1236,7 +1238,7 @@ impl Displacements {
     fn merged(&self, o: &Displacements) -> Displacements {
         let mut m = *self;
         if o.largest2 > m.largest2 {
-            (m.largest2, m.largest) = (o.largest2, o.largest);
+            m.largest2 = o.largest2;
         }
         for a in 0..3 {
             m.lo[a] = if o.lo[a] < m.lo[a] { o.lo[a] } else { m.lo[a] };
