@@ -17,7 +17,8 @@ use crate::contact::{AnyNormalModel, ModelVisitor, NormalModel};
 use crate::error::{self, ParamError, Result};
 use crate::material::{harmonic, hertz_stiffness, Material};
 
-/// Why a run stopped early.
+/// Why a run stopped early. After such a stop the state is whatever the failing step left (a non-finite velocity,
+/// say) and the energy ledger's contact work is booked only up to the last observed step of the run.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunError {
     /// Bad input, named.

@@ -2,7 +2,7 @@
 
 use super::*;
 use super::generate;
-use super::vec3::{dot, norm2, scale, sub, Vec3};
+use super::vec3::{add, dot, norm2, scale, sub, Vec3};
 use crate::contact::*;
 use crate::impact::{impact, Method};
 use crate::material::Material;
@@ -683,58 +683,94 @@ fn largest_pair_hertz_stiffness_bounds_every_pair() {
 #[test]
 fn the_list_holds_every_touching_pair_while_the_flow_carries_the_particles_along() {
     // The list is kept while the spread of the displacements proves that no pair left out can have come within
-    // reach. A dense gas drifting fast along x with a shear-like spread of speeds in z: after every step, each pair
-    // that overlaps (brute force, all images) must be in the list; the list lasts longer than the classic criterion
-    // (twice the largest displacement) would let it, and a uniform drift never outlasts one skin of travel.
+    // reach. After every step each overlapping pair (brute force, every image) must be listed at that image: in a
+    // dense gas at rest on average, where two particles can close in head on (the spread bound must fire when the
+    // classic one does), and in the same gas drifting fast along x with speeds rising with z (the list must then
+    // outlive the classic criterion, twice the largest displacement, and never a whole skin of travel).
     let r = 1e-3;
-    let model: AnyNormalModel = LinearSpring { stiffness: 1e4 }.into();
-    let mut sim = gas(model, 3, 300, 0.02, r, 17);
-    let dt = contact_time(&sim, 1.0) / 50.0;
-    sim.set_time_step(dt).unwrap();
-    let skin = sim.skin;
-    let (lower, upper) = (sim.domain.lower, sim.domain.upper);
-    for k in 0..sim.particles.len() {
-        let z = (sim.particles.position[k][2] - lower[2]) / (upper[2] - lower[2]);
-        sim.particles.velocity[k][0] += 20.0 + 2.0 * z;
-    }
-    sim.invalidate_forces();
-    let (mut classic_would, mut steps_since) = (0usize, 0usize);
-    let mut listed_max = 0usize;
-    let rebuilds0 = sim.rebuilds;
-    for step in 0..600 {
-        let before = sim.rebuilds;
-        sim.run(1, 0, |_| true).unwrap();
-        if sim.rebuilds != before {
-            listed_max = listed_max.max(steps_since);
-            steps_since = 0;
-        } else {
-            steps_since += 1;
+    for drift in [0.0, 20.0] {
+        let model: AnyNormalModel = LinearSpring { stiffness: 1e4 }.into();
+        let mut sim = gas(model, 3, 300, 0.02, r, 17);
+        let dt = contact_time(&sim, 1.0) / 50.0;
+        sim.set_time_step(dt).unwrap();
+        let skin = sim.skin;
+        let (lower, upper) = (sim.domain.lower, sim.domain.upper);
+        for k in 0..sim.particles.len() {
+            let z = (sim.particles.position[k][2] - lower[2]) / (upper[2] - lower[2]);
+            sim.particles.velocity[k][0] += drift * (1.0 + 0.1 * z);
         }
-        let p = &sim.particles;
-        let ns = &sim.neighbors;
-        let largest = p.position.iter().zip(&ns.built_positions).map(|(x, b)| norm2(sub(*x, *b)).sqrt()).fold(0.0, f64::max);
-        if largest > 0.5 * skin {
-            classic_would += 1;
-        }
-        assert!(largest <= skin, "step {step}: a particle moved {largest} m since the build, over a skin ({skin} m)");
-        let mut listed = std::collections::HashSet::new();
-        for i in 0..p.len() {
-            for s in ns.start[i] as usize..ns.start[i + 1] as usize {
-                listed.insert((i, ns.partner[s] as usize));
+        sim.invalidate_forces();
+        let (mut kept_past_classic, mut contacts_seen) = (0usize, 0usize);
+        let rebuilds0 = sim.rebuilds;
+        for step in 0..600 {
+            sim.run(1, 0, |_| true).unwrap();
+            let p = &sim.particles;
+            let ns = &sim.neighbors;
+            let largest = p.position.iter().zip(&ns.built_positions).map(|(x, b)| norm2(sub(*x, *b)).sqrt()).fold(0.0, f64::max);
+            if largest > 0.5 * skin {
+                kept_past_classic += 1;
             }
-        }
-        for i in 0..p.len() {
-            for j in i + 1..p.len() {
-                for code in 0..27u8 {
-                    let (sh, _) = sim.domain.image_shift(super::domain::Image(code));
-                    let d = [p.position[j][0] + sh[0] - p.position[i][0], p.position[j][1] + sh[1] - p.position[i][1], p.position[j][2] + sh[2] - p.position[i][2]];
-                    if norm2(d) < (p.radius[i] + p.radius[j]).powi(2) {
-                        assert!(listed.contains(&(i, j)), "step {step}: touching pair {i} {j} (image {code}) not listed");
+            assert!(largest <= skin, "drift {drift}, step {step}: a particle moved {largest} m since the build, over a skin");
+            let mut listed = std::collections::HashSet::new();
+            for i in 0..p.len() {
+                for s in ns.start[i] as usize..ns.start[i + 1] as usize {
+                    listed.insert((i, ns.partner[s] as usize, ns.image[s]));
+                }
+            }
+            for i in 0..p.len() {
+                for j in i + 1..p.len() {
+                    for code in 0..27u8 {
+                        let (sh, _) = sim.domain.image_shift(super::domain::Image(code));
+                        let d = sub(add(p.position[j], sh), p.position[i]);
+                        if norm2(d) < (p.radius[i] + p.radius[j]).powi(2) {
+                            contacts_seen += 1;
+                            assert!(listed.contains(&(i, j, code)), "drift {drift}, step {step}: touching pair {i} {j} at image {code} not listed");
+                        }
                     }
                 }
             }
         }
+        assert!(contacts_seen > 1000, "drift {drift}: only {contacts_seen} contacts seen");
+        assert!(sim.rebuilds > rebuilds0 + 1, "drift {drift}: rebuilds {} -> {}", rebuilds0, sim.rebuilds);
+        if drift > 0.0 {
+            assert!(kept_past_classic > 50, "the list was kept past the classic criterion on only {kept_past_classic} steps");
+        } else {
+            assert_eq!(kept_past_classic, 0, "at rest on average the spread is about twice the largest displacement");
+        }
     }
-    assert!(classic_would > 50, "the classic criterion would have rebuilt more often ({classic_would} steps past it)");
-    assert!(sim.rebuilds > rebuilds0 + 1 && listed_max > 0, "rebuilds {} -> {}", rebuilds0, sim.rebuilds);
+}
+
+#[test]
+fn a_head_on_pair_just_outside_the_list_is_listed_before_it_touches() {
+    // Two spheres closing head on, 1 % of the skin beyond the list's reach at the build: each has moved half the
+    // skin (the classic limit) when they have closed the skin, so the list must be rebuilt then, not later (the
+    // spread of the displacements, the two of them, is twice the largest). They must then collide as a pair of the
+    // list: listed at every step they overlap, and leave with their velocities reversed (an elastic spring).
+    let r = 1e-3;
+    let edge = 0.02;
+    let domain = Domain::new(3, [0.0; 3], [edge; 3], [true, true, true]).unwrap();
+    let mut sim = Simulation::new(domain, LinearSpring { stiffness: 1e4 }.into(), 1.0).unwrap();
+    let skin = 0.5 * r;
+    let gap = 2.0 * r + 1.01 * skin;
+    let c = 0.5 * edge;
+    let x = vec![[c - 0.5 * gap, c, c], [c + 0.5 * gap, c, c]];
+    let v = vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]];
+    sim.add_particles(&x, &[r, r], glass(), Some(&v), None, false).unwrap();
+    sim.set_skin(skin).unwrap();
+    let dt = contact_time(&sim, 2.0) / 50.0;
+    sim.set_time_step(dt).unwrap();
+    let mut overlapping_steps = 0;
+    for step in 0..4000 {
+        sim.run(1, 0, |_| true).unwrap();
+        let p = &sim.particles;
+        let d = norm2(sub(p.position[1], p.position[0])).sqrt();
+        if d < 2.0 * r {
+            overlapping_steps += 1;
+            assert_eq!(sim.neighbors.partner.len(), 1, "step {step}: the overlapping pair is not listed");
+        }
+    }
+    assert!(overlapping_steps > 20, "the spheres overlapped on {overlapping_steps} steps");
+    let index = sim.particles.index_of_id();
+    let v0 = sim.particles.velocity[index[0] as usize][0];
+    assert!((v0 + 1.0).abs() < 1e-4, "velocity after the collision {v0} m/s, expected -1 (elastic, to the step error)");
 }
