@@ -22,7 +22,8 @@
 #      ($HERTZ_CHECK_STEPS steps: the laws alone) and the moving packing (the same steps: also the first force
 #      evaluation, see below);
 #   4. the timed runs, interleaved: LAMMPS on 1 rank, softsphere on 1 thread, LAMMPS on 2 ranks (mpirun from the
-#      mpich wheel), softsphere on 2 threads, $HERTZ_STEPS steps of the moving packing each; softsphere is
+#      mpich wheel), softsphere on 2 threads, $HERTZ_STEPS steps of the moving packing each, that round
+#      $HERTZ_REPEATS times (default 3), each code's fastest run of each kind compared; softsphere is
 #      `$REPO/.venv/bin/softsphere run bench/hertz_packing.toml --data FILE --steps N --threads T --json`;
 #   5. prints the checks and the state after the timed runs (kinetic energies per atom, relative differences), a
 #      timing table, and as its last two lines
@@ -47,6 +48,7 @@
 #   SOFTSPHERE_PYTHON       Python with numpy for make_hertz_packing.py (default $REPO/.venv/bin/python)
 #   HERTZ_RUN_DIR           scratch run directory, kept afterwards (default: a new mktemp -d under /tmp)
 #   HERTZ_STEPS             steps of each timed run (default 500)
+#   HERTZ_REPEATS           rounds of the four timed runs (default 3); every run printed, the fastest compared
 #   HERTZ_CHECK_STEPS       steps of the packing checks (default 20)
 #
 # Exit status: 0 when every run gave numbers, 1 otherwise (the summary lines are printed either way).
@@ -57,6 +59,7 @@ VENV=${SOFTSPHERE_LAMMPS_VENV:-/tmp/softsphere-lammps-venv}
 SOFTSPHERE=${SOFTSPHERE_BIN:-$REPO/.venv/bin/softsphere}
 GENPY=${SOFTSPHERE_PYTHON:-$REPO/.venv/bin/python}
 STEPS=${HERTZ_STEPS:-500}
+REPEATS=${HERTZ_REPEATS:-3}
 CHECK_STEPS=${HERTZ_CHECK_STEPS:-20}
 RUN_DIR=${HERTZ_RUN_DIR:-$(mktemp -d /tmp/softsphere-hertz.XXXXXX)}
 mkdir -p "$RUN_DIR"
@@ -181,13 +184,15 @@ fi
 LOAD_BEFORE=$(cut -d" " -f1-3 /proc/loadavg 2>/dev/null || echo "?")
 export LOAD_BEFORE
 # Interleaved, so that a slow phase of the machine hits both codes alike.
-run_lammps np1 1 data.hertz_packing "$STEPS"
-run_softsphere t1 1 data.hertz_packing "$STEPS"
-run_lammps np2 2 data.hertz_packing "$STEPS"
-run_softsphere t2 2 data.hertz_packing "$STEPS"
+for (( round = 1; round <= REPEATS; round++ )); do
+    run_lammps "np1.r$round" 1 data.hertz_packing "$STEPS"
+    run_softsphere "t1.r$round" 1 data.hertz_packing "$STEPS"
+    run_lammps "np2.r$round" 2 data.hertz_packing "$STEPS"
+    run_softsphere "t2.r$round" 2 data.hertz_packing "$STEPS"
+done
 
 # ---------------------------------------------------------------------------------------------- 5. report
-"$PY" - "$RUN_DIR" "$STEPS" "$CHECK_STEPS" "$IMPACT_STEPS" "$REPO/bench" <<'PYEOF'
+"$PY" - "$RUN_DIR" "$STEPS" "$CHECK_STEPS" "$IMPACT_STEPS" "$REPO/bench" "$REPEATS" <<'PYEOF'
 import json, math, os, re, sys
 
 run_dir, steps, check_steps, impact_steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
@@ -245,10 +250,17 @@ except (OSError, ValueError, KeyError, TypeError):
 ok = True
 problems = []
 runs = {}
-for name in ("head_on", "oblique", "at_rest", "moving", "np1", "np2"):
+for name in ("head_on", "oblique", "at_rest", "moving"):
     runs[("lammps", name)] = lammps(name)
-for name in ("head_on", "oblique", "at_rest", "moving", "t1", "t2"):
     runs[("softsphere", name)] = softsphere(name)
+# The timed runs: every round kept for the table; each code's fastest of each kind is the one compared.
+repeats = int(sys.argv[6])
+rounds = {}
+for code, names, read in (("lammps", ("np1", "np2"), lammps), ("softsphere", ("t1", "t2"), softsphere)):
+    for name in names:
+        rounds[(code, name)] = [read(f"{name}.r{r}") for r in range(1, repeats + 1)]
+        good = [res for res, _ in rounds[(code, name)] if res is not None]
+        runs[(code, name)] = (max(good, key=lambda res: res["atom_steps_per_second"]), None) if good else rounds[(code, name)][0]
 for (code, name), (res, why) in runs.items():
     if why:
         ok = False
@@ -312,8 +324,11 @@ for (code, name), (res, _) in runs.items():
         print(f"warning: {code} '{name}' ran {res['steps']} steps, not {steps}")
 
 print()
-print_timing([("LAMMPS 1 rank", L1), ("softsphere 1 thread", S1), ("LAMMPS 2 ranks", L2), ("softsphere 2 threads", S2)],
+labels = {("lammps", "np1"): "LAMMPS 1 rank", ("softsphere", "t1"): "softsphere 1 thread",
+          ("lammps", "np2"): "LAMMPS 2 ranks", ("softsphere", "t2"): "softsphere 2 threads"}
+print_timing([(f"{labels[key]} r{r + 1}", res) for key in labels for r, (res, _) in enumerate(rounds[key])],
              steps, run_dir, "the timed runs")
+print(f"Compared below: each code's fastest of its {repeats} run(s) of each kind.")
 print_ratios([(1, S1, L1), (2, S2, L2)])
 sys.exit(0 if ok else 1)
 PYEOF
