@@ -129,6 +129,10 @@ impl<R: Record> HistoryStore<R> {
         self.regions.iter().map(|r| r.len).collect()
     }
 
+    pub fn run_count(&self) -> usize {
+        self.regions.len()
+    }
+
     pub fn total(&self) -> usize {
         self.regions.iter().map(|r| r.len).sum()
     }
@@ -246,12 +250,12 @@ impl<R: Record> HistoryStore<R> {
             debug_assert!(w.len <= r.cap && (w.head < r.cap || r.cap == 0));
             (r.len, r.head) = (w.len, w.head);
         }
+        // The expected room lasts until this evaluation's end: a layout for an overflow gives the usual room.
+        self.growth = 0;
         if results.iter().any(|w| !w.overflow.is_empty()) {
             let lengths: Vec<usize> = results.iter().map(|w| w.len + w.overflow.len()).collect();
-            self.growth = 0;
             self.relayout(&lengths, results.into_iter().map(|w| w.overflow).collect());
         }
-        self.growth = 0;
     }
 
     /// Moves each record to its place after a rebuild: `dest[k]`, for the k-th record in slot order, is its rank

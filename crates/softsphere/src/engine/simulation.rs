@@ -665,7 +665,7 @@ impl Simulation {
         self.needs_rebuild_after(&moved)
     }
 
-    /// The same, given the largest particle displacement since the build (m).
+    /// The same, given the particles' displacements since the build.
     ///
     /// A pair left out of the list was at least r_i + r_j + skin apart (a particle and a wall it is not listed
     /// with: r + skin); it can touch only after the two have moved by more than the skin relative to each other.
@@ -733,8 +733,8 @@ impl Simulation {
     /// A kick of `fraction` of a step with the current forces, then (if `drift`) a full drift, in chunks over the particles (in
     /// parallel when `threads > 1`). Returns the work of gravity (its force times the mean of the velocities
     /// before and after the kick: m g . (v + v') dt / 2, summed as g . sum m (v + v') dt / 2), the work of the driven
-    /// (frozen) particles on their contacts (the force times their fixed velocity) and the largest squared
-    /// displacement since the neighbour build. The contacts' work on the mobile particles is what the kicks add to
+    /// (frozen) particles on their contacts (the force times their fixed velocity) and, after a drift, the
+    /// displacements since the neighbour build. The contacts' work on the mobile particles is what the kicks add to
     /// their kinetic energy besides gravity's: the run takes it from the kinetic energy where velocities are at
     /// whole steps (`settle_contact_work`), not particle by particle here.
     fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, Displacements), RunError> {
@@ -1200,7 +1200,8 @@ fn touching_pair<M: NormalModel, R: Record>(
     }
 }
 
-/// The particles' displacements since the neighbour build: the largest and the box holding them all (per axis, m). Extremes by compare, not f64::max/min, whose NaN handling chains several instructions per particle (a NaN
+/// The particles' displacements since the neighbour build: the largest and the box holding them all (per axis, m).
+/// Extremes by compare, not f64::max/min, whose NaN handling chains several instructions per particle (a NaN
 /// position is the kick's to report).
 #[derive(Debug, Clone, Copy)]
 struct Displacements {
@@ -1392,8 +1393,7 @@ impl PairLoop<'_> {
         // run over it. After a rebuild (one run) or with a new split, the runs are re-cut, in place, by counting the
         // touching slots of each chunk.
         let chunks = bounds.len() - 1;
-        let lengths = store.run_lengths();
-        if resplit || lengths.len() != chunks {
+        if resplit || store.run_count() != chunks {
             let lengths: Vec<usize> =
                 bounds.windows(2).map(|w| ns.active[ns.start[w[0]] as usize..ns.start[w[1]] as usize].iter().filter(|&&a| a).count()).collect();
             store.split(&lengths);
