@@ -60,6 +60,9 @@ impl ContactState {
 pub trait Record: Copy + Default + Send + Sync + std::fmt::Debug + PartialEq + 'static {
     fn state(&self) -> ContactState;
     fn from_state(c: &ContactState) -> Self;
+    /// Overwrites the record with `c`, field by field: a whole record built on the stack and then copied in wider
+    /// moves than it was written with stalls on store forwarding, once per touching pair.
+    fn assign(&mut self, c: &ContactState);
     /// The same contact seen from the other body.
     fn reversed(self) -> Self;
 }
@@ -72,6 +75,16 @@ impl Record for ContactState {
     #[inline(always)]
     fn from_state(c: &ContactState) -> Self {
         *c
+    }
+    #[inline(always)]
+    fn assign(&mut self, c: &ContactState) {
+        self.normal.delta_res = c.normal.delta_res;
+        self.normal.k_unload = c.normal.k_unload;
+        self.shear[0] = c.shear[0];
+        self.shear[1] = c.shear[1];
+        self.shear[2] = c.shear[2];
+        self.overlap = c.overlap;
+        self.normal_force = c.normal_force;
     }
     fn reversed(self) -> Self {
         ContactState::reversed(self)
@@ -96,6 +109,14 @@ impl Record for PlainContact {
     #[inline(always)]
     fn from_state(c: &ContactState) -> Self {
         PlainContact { shear: c.shear, overlap: c.overlap, normal_force: c.normal_force }
+    }
+    #[inline(always)]
+    fn assign(&mut self, c: &ContactState) {
+        self.shear[0] = c.shear[0];
+        self.shear[1] = c.shear[1];
+        self.shear[2] = c.shear[2];
+        self.overlap = c.overlap;
+        self.normal_force = c.normal_force;
     }
     fn reversed(mut self) -> Self {
         self.shear = scale(self.shear, -1.0);

@@ -379,6 +379,23 @@ impl<'a, R: Copy> InPlace<'a, R> {
     }
 }
 
+impl<R: Record> InPlace<'_, R> {
+    /// Appends the record of the state `c`, written field by field into its place (see `Record::assign`).
+    #[inline(always)]
+    pub fn push_state(&mut self, c: &ContactState) {
+        if self.written + self.unread < self.ring.len() && self.overflow.is_empty() {
+            self.ring[self.write_at].assign(c);
+            self.written += 1;
+            self.write_at += 1;
+            if self.write_at == self.ring.len() {
+                self.write_at = 0;
+            }
+        } else {
+            self.push_past_room(R::from_state(c));
+        }
+    }
+}
+
 /// The histories of the touching pairs of a neighbour list, in the record their law needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", from = "StoredHistories")]

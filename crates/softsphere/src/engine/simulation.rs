@@ -1179,7 +1179,7 @@ fn touching_pair<M: NormalModel, R: Record>(
         ctx.model
     };
     let cf = contact_force(model, ctx.tangential, &kin, &mut c, a, ctx.dt, ctx.full, ctx.advance);
-    kept.push(R::from_state(&c));
+    kept.push_state(&c);
     sum.add(i, scale(cf.on_j, -1.0), cf.torque_i);
     sum.add(j, cf.on_j, cf.torque_j);
     if ctx.full {
