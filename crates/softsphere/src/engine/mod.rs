@@ -10,6 +10,7 @@ pub mod ledger;
 pub mod neighbor;
 pub mod particles;
 pub mod simulation;
+pub mod team;
 pub mod vec3;
 pub mod walls;
 

@@ -4,6 +4,7 @@
 //! wrapped into the box only when the list is rebuilt, so an image stays valid until the next rebuild.
 
 use super::domain::{Domain, Image};
+use super::team::Team;
 use super::vec3::Vec3;
 #[cfg(test)]
 use super::vec3::{dot, sub};
@@ -175,11 +176,10 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
     radii: &[f64],
     skin: f64,
     exclude: F,
-    threads: usize,
+    team: &Team,
     cells: Option<&[u32]>,
     expected_pairs: usize,
 ) -> NeighborList {
-    use rayon::prelude::*;
     // `cells`: each particle's cell when the caller has it already (the rebuild sorts by it).
     let computed;
     let cell_of_particle: &[u32] = match cells {
@@ -194,7 +194,7 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let n = positions.len();
     let ctx = RowsContext { domain, grid, positions, radii, skin, exclude: &exclude, cell_of_particle, bins: &bins, sorted, r_max };
-    let blocks = if threads > 1 && n > 4096 { 4 * threads } else { 1 };
+    let blocks = if team.members() > 1 && n > 4096 { 4 * team.members() } else { 1 };
     if blocks > 1 {
         // Parallel blocks of rows write into one zeroed buffer, `per_row` slots a row each (untouched pages cost no
         // memory), and are then moved together in place: no second copy of the list, and nothing allocated by the
@@ -214,7 +214,7 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
             pieces.push((lo, hi, Vec::with_capacity(hi - lo), Fixed(p, im, 0)));
         }
         let built: Vec<(Option<(Vec<u32>, usize)>, usize)> =
-            pieces.into_par_iter().map(|(lo, hi, counts, mut out)| (build_rows(&ctx, lo, hi, counts, &mut out), out.len())).collect();
+            team.map_balanced(pieces, |(lo, hi, counts, mut out)| (build_rows(&ctx, lo, hi, counts, &mut out), out.len()));
         if built.iter().all(|b| b.0.is_some()) {
             let touching = built.iter().map(|b| b.0.as_ref().map_or(0, |r| r.1)).sum();
             let mut write = 0usize;
@@ -399,15 +399,10 @@ fn build_rows<F: Fn(usize, usize) -> bool, S: RowSink>(ctx: &RowsContext<F>, lo:
 }
 
 /// Each particle's cell, and the order that sorts particles by cell (for cache locality of the force loop); the
-/// cells found in parallel when `parallel` (on the current rayon pool; the vector allocated by the caller).
-pub fn cell_order(grid: &CellGrid, positions: &[Vec3], parallel: bool) -> (Vec<u32>, Vec<u32>) {
-    use rayon::prelude::*;
-    let mut cells: Vec<u32> = Vec::new();
-    if parallel {
-        positions.par_iter().map(|x| grid.cell_of(x) as u32).collect_into_vec(&mut cells);
-    } else {
-        cells = positions.iter().map(|x| grid.cell_of(x) as u32).collect();
-    }
+/// cells found by the team's threads.
+pub fn cell_order(grid: &CellGrid, positions: &[Vec3], team: &Team) -> (Vec<u32>, Vec<u32>) {
+    let mut cells = vec![0u32; positions.len()];
+    team.fill(&mut cells, |k| grid.cell_of(&positions[k]) as u32);
     let order = bin_cells(grid, &cells).particles;
     (cells, order)
 }
@@ -450,11 +445,11 @@ mod tests {
             let x: Vec<Vec3> = (0..300).map(|_| [4.0 * rnd(), 3.0 * rnd(), 5.0 * rnd()]).collect();
             let r: Vec<f64> = (0..300).map(|_| 0.1 + 0.1 * rnd()).collect();
             let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
-            let list = build(&domain, &grid, &x, &r, 0.05, |_, _| false, 2, None, 0);
+            let list = build(&domain, &grid, &x, &r, 0.05, |_, _| false, &Team::with_threads(2).unwrap(), None, 0);
             assert_eq!(listed_pairs(&list), brute_pairs(&domain, &x, &r, 0.05), "lees-edwards {le:?}");
             // Sorted by cell, as a rebuild leaves them (the interior cells then take the direct runs).
             let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
-            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells), 0);
+            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, &Team::serial(), Some(&sorted_cells), 0);
             assert_eq!(listed_pairs(&list), brute_pairs(&domain, &xs, &rs, 0.05), "sorted, lees-edwards {le:?}");
         }
     }
@@ -469,7 +464,7 @@ mod tests {
 
     /// Positions, radii and cells sorted by cell, as a rebuild leaves them.
     fn sorted_by_cell(grid: &CellGrid, x: &[Vec3], r: &[f64]) -> (Vec<Vec3>, Vec<f64>, Vec<u32>) {
-        let (cells, order) = cell_order(grid, x, false);
+        let (cells, order) = cell_order(grid, x, &Team::serial());
         let pick = |k: &u32| *k as usize;
         (order.iter().map(|k| x[pick(k)]).collect(), order.iter().map(|k| r[pick(k)]).collect(), order.iter().map(|k| cells[pick(k)]).collect())
     }
@@ -496,7 +491,7 @@ mod tests {
             let r: Vec<f64> = (0..400).map(|_| 0.1 + 0.1 * rnd()).collect();
             let grid = CellGrid::new(&domain, 2.0 * 0.2 + 0.05).unwrap();
             let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
-            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, 1, Some(&sorted_cells), 0);
+            let list = build(&domain, &grid, &xs, &rs, 0.05, |_, _| false, &Team::serial(), Some(&sorted_cells), 0);
             let expected = brute_pairs(&domain, &xs, &rs, 0.05);
             assert!(expected.len() > 100, "{dimension}D {periodic:?}: {} pairs", expected.len());
             assert_eq!(listed_pairs(&list), expected, "{dimension}D {periodic:?}");
@@ -514,10 +509,10 @@ mod tests {
         for (skin, more_than_room) in [(0.02, false), (0.4, true)] {
             let grid = CellGrid::new(&domain, 2.0 * 0.12 + skin).unwrap();
             let (xs, rs, sorted_cells) = sorted_by_cell(&grid, &x, &r);
-            let serial = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 1, Some(&sorted_cells), 0);
-            let parallel = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells), 0);
+            let serial = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, &Team::serial(), Some(&sorted_cells), 0);
+            let parallel = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, &Team::with_threads(2).unwrap(), Some(&sorted_cells), 0);
             // With the last list's size as a hint the blocks have room for the long rows too.
-            let hinted = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, 2, Some(&sorted_cells), serial.partner.len());
+            let hinted = build(&domain, &grid, &xs, &rs, skin, |i, j| (i + j) % 7 == 0, &Team::with_threads(2).unwrap(), Some(&sorted_cells), serial.partner.len());
             assert_eq!((&hinted.start, &hinted.partner, &hinted.image), (&serial.start, &serial.partner, &serial.image), "skin {skin}, hinted");
             // The blocks have room for 8 partners a row on average.
             let mean = serial.partner.len() as f64 / xs.len() as f64;

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::team::Team;
 use super::vec3::Vec3;
 
 /// All per-particle state. Arrays are kept in cell order for cache locality; `id` is the order of addition, which is
@@ -43,32 +44,33 @@ impl Particles {
         self.position.is_empty()
     }
 
-    /// Reorders every array by `order` (new index k holds old particle order[k]); each array gathered in parallel
-    /// when `parallel` (on the current rayon pool, into a vector the caller allocates: one a worker allocated and
-    /// the caller later freed would stay in the worker's malloc arena).
-    pub fn permute(&mut self, order: &[u32], parallel: bool) {
-        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32], parallel: bool) {
-            use rayon::prelude::*;
+    /// Reorders every array by `order` (new index k holds old particle order[k]); each array gathered by the team's
+    /// threads, into a vector the caller allocates (one a thread allocated and the caller later freed would stay in
+    /// that thread's malloc arena).
+    pub fn permute(&mut self, order: &[u32], team: &Team) {
+        fn apply<T: Copy + Default + Send + Sync>(v: &mut Vec<T>, order: &[u32], team: &Team) {
             let old = std::mem::take(v);
-            if parallel {
-                order.par_iter().map(|&k| old[k as usize]).collect_into_vec(v);
+            if team.members() > 1 {
+                // Zeroed pages from the allocator: the fill is the first write.
+                *v = vec![T::default(); order.len()];
+                team.fill(v, |k| old[order[k] as usize]);
             } else {
                 *v = order.iter().map(|&k| old[k as usize]).collect();
             }
         }
-        apply(&mut self.position, order, parallel);
-        apply(&mut self.velocity, order, parallel);
-        apply(&mut self.angular_velocity, order, parallel);
-        apply(&mut self.contact_force, order, parallel);
-        apply(&mut self.contact_torque, order, parallel);
-        apply(&mut self.radius, order, parallel);
-        apply(&mut self.mass, order, parallel);
-        apply(&mut self.inertia, order, parallel);
-        apply(&mut self.inv_mass, order, parallel);
-        apply(&mut self.inv_inertia, order, parallel);
-        apply(&mut self.frozen, order, parallel);
-        apply(&mut self.material, order, parallel);
-        apply(&mut self.id, order, parallel);
+        apply(&mut self.position, order, team);
+        apply(&mut self.velocity, order, team);
+        apply(&mut self.angular_velocity, order, team);
+        apply(&mut self.contact_force, order, team);
+        apply(&mut self.contact_torque, order, team);
+        apply(&mut self.radius, order, team);
+        apply(&mut self.mass, order, team);
+        apply(&mut self.inertia, order, team);
+        apply(&mut self.inv_mass, order, team);
+        apply(&mut self.inv_inertia, order, team);
+        apply(&mut self.frozen, order, team);
+        apply(&mut self.material, order, team);
+        apply(&mut self.id, order, team);
     }
 
     /// Index of each id: `index_of_id()[id] = index`.

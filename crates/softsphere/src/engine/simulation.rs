@@ -2,7 +2,6 @@
 
 use std::time::Instant;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::contact::{closing_work, contact_force, validate_step, ContactState, Kinematics, Record, Tangential};
@@ -11,6 +10,7 @@ use super::domain::Domain;
 use super::ledger::{ContactStats, Ledger, Observation};
 use super::neighbor::{self, CellGrid, NeighborList};
 use super::particles::Particles;
+use super::team::Team;
 use super::vec3::*;
 use super::walls::Wall;
 use crate::contact::{AnyNormalModel, ModelVisitor, NormalModel};
@@ -163,9 +163,9 @@ pub struct Simulation {
     /// parallel loop).
     #[serde(skip)]
     spill: Vec<(Vec<Vec3>, Vec<Vec3>, Vec<[f64; 9]>)>,
-    /// The worker threads of runs with several threads (made at the first such run).
+    /// The threads of the parallel regions (made when first needed with `threads` > 1).
     #[serde(skip)]
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    team: std::sync::Arc<Team>,
     /// Contact virial per particle slot at the last observed step (half of each pair contact's branch x force on
     /// each body, all of a wall contact's on the particle), N m, row-major 3 x 3: the stress in slabs.
     #[serde(skip)]
@@ -237,9 +237,19 @@ impl Simulation {
             unsettled_gravity: 0.0,
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
-            pool: None,
+            team: Default::default(),
             particle_virial: Vec::new(),
         })
+    }
+
+    /// The team of `threads` threads, started if the count changed.
+    fn team(&mut self) -> Result<std::sync::Arc<Team>> {
+        let members = self.threads.max(1);
+        if self.team.members() != members {
+            let team = Team::with_threads(members).map_err(|e| ParamError::new("threads", self.threads, format!("a number of threads the system can start ({e})")))?;
+            self.team = std::sync::Arc::new(team);
+        }
+        Ok(self.team.clone())
     }
 
     pub fn dimension(&self) -> usize {
@@ -434,7 +444,7 @@ impl Simulation {
         self.invalidate();
         if !allow_overlap {
             if let Err(e) = self.check_no_overlap(first_new) {
-                self.particles.permute(&(0..first_new as u32).collect::<Vec<_>>(), false);
+                self.particles.permute(&(0..first_new as u32).collect::<Vec<_>>(), &Team::serial());
                 return Err(e);
             }
         }
@@ -445,7 +455,7 @@ impl Simulation {
     fn check_no_overlap(&self, first_new: usize) -> Result<()> {
         let p = &self.particles;
         let grid = CellGrid::new(&self.domain, 2.0 * p.radius.iter().cloned().fold(0.0, f64::max))?;
-        let list = neighbor::build(&self.domain, &grid, &p.position, &p.radius, 0.0, |_, _| false, self.threads, None, 0);
+        let list = neighbor::build(&self.domain, &grid, &p.position, &p.radius, 0.0, |_, _| false, &self.team, None, 0);
         for i in 0..p.len() {
             for e in list.start[i] as usize..list.start[i + 1] as usize {
                 let j = list.partner[e] as usize;
@@ -506,7 +516,7 @@ impl Simulation {
         // more at the peak of a rebuild.)
         let mut previous = std::mem::take(&mut self.neighbors);
         let carry = previous.valid || previous.contacts.total() > 0;
-        let parallel = self.threads > 1 && n > 4096;
+        let team = if n > 4096 { self.team()? } else { Default::default() };
         let mut old_wall: Vec<std::collections::HashMap<u32, ContactState, IdHash>> = self
             .walls
             .iter()
@@ -548,8 +558,8 @@ impl Simulation {
             let lx = self.domain.upper[0] - self.domain.lower[0];
             le.offset -= lx * (le.offset / lx).round();
         }
-        let (cells, order) = neighbor::cell_order(&grid, &self.particles.position, parallel);
-        self.particles.permute(&order, parallel);
+        let (cells, order) = neighbor::cell_order(&grid, &self.particles.position, &team);
+        self.particles.permute(&order, &team);
         let sorted_cells: Vec<u32> = order.iter().map(|&k| cells[k as usize]).collect();
         drop(cells);
 
@@ -563,7 +573,7 @@ impl Simulation {
             &p.radius,
             self.skin,
             |i, j| exclude && frozen[i] && frozen[j],
-            self.threads,
+            &team,
             Some(&sorted_cells),
             previous.partner.len(),
         );
@@ -715,7 +725,8 @@ impl Simulation {
         let previous_le = self.stats.shear_force;
         let model = self.model.clone();
         let clock = Instant::now();
-        let mut stats = model.visit(PairLoop { sim: self, threads, full, advance });
+        let team = self.team()?;
+        let mut stats = model.visit(PairLoop { sim: self, team, threads, full, advance });
         let pairs_done = clock.elapsed().as_secs_f64();
         let wall_model = self.wall_model.clone().unwrap_or_else(|| self.model.clone());
         wall_model.visit(WallLoop { sim: self, stats: &mut stats, full, advance });
@@ -751,6 +762,7 @@ impl Simulation {
         let dt = self.time_step;
         let g = self.gravity;
         let planar = self.domain.dimension == 2;
+        let team = self.team()?;
         let p = &mut self.particles;
         let built = &self.neighbors.built_positions;
         let has_built = built.len() == p.position.len();
@@ -809,23 +821,9 @@ impl Simulation {
             };
             (dot(g, momenta) * (0.5 * half), w_b, moved, bad)
         };
-        let parts: Vec<(f64, f64, Displacements, Option<usize>)> = if self.threads > 1 && p.position.len() > CHUNK {
-            p.position
-                .par_chunks_mut(CHUNK)
-                .zip(p.velocity.par_chunks_mut(CHUNK))
-                .zip(p.angular_velocity.par_chunks_mut(CHUNK))
-                .enumerate()
-                .map(|(ci, ((xs, vs), ws))| body(ci, xs, vs, ws))
-                .collect()
-        } else {
-            p.position
-                .chunks_mut(CHUNK)
-                .zip(p.velocity.chunks_mut(CHUNK))
-                .zip(p.angular_velocity.chunks_mut(CHUNK))
-                .enumerate()
-                .map(|(ci, ((xs, vs), ws))| body(ci, xs, vs, ws))
-                .collect()
-        };
+        let chunks: Vec<_> =
+            p.position.chunks_mut(CHUNK).zip(p.velocity.chunks_mut(CHUNK)).zip(p.angular_velocity.chunks_mut(CHUNK)).enumerate().collect();
+        let parts: Vec<(f64, f64, Displacements, Option<usize>)> = team.map(chunks, |(ci, ((xs, vs), ws))| body(ci, xs, vs, ws));
         if let Some(k) = parts.iter().find_map(|part| part.3) {
             return Err(RunError::NotFinite { step: self.step, particle: self.particles.id[k], what: "velocity" });
         }
@@ -848,35 +846,15 @@ impl Simulation {
     /// Advances `steps` velocity-Verlet steps. `on_progress(sim)` is called every `report_every` steps and after
     /// the last; returning false stops the run after that step.
     pub fn run<F: FnMut(&Simulation) -> bool + Send>(&mut self, steps: u64, report_every: u64, on_progress: F) -> std::result::Result<(), RunError> {
+        // The threads start before the clock of the stepping does.
+        self.team()?;
         self.prepare()?;
         // Velocities are at whole steps between runs (whatever changed them since is not the contacts' work).
         self.settled = (self.mobile_kinetic(), self.ledger.work_crossing);
         self.unsettled_gravity = 0.0;
         let clock = Instant::now();
         let before = self.timings;
-        let result = if self.threads > 1 {
-            // The whole run on a worker of the simulation's own pool: each parallel region is then started by a
-            // worker, which begins its share at once and takes the others' if they are slow to wake, where a region
-            // started from outside the pool waits for the workers to wake and then for itself to be woken (tens of
-            // microseconds each, several times a step). Its own pool, not rayon's global one: a worker waiting in
-            // one simulation's region never picks up another simulation's run.
-            let pool = match &self.pool {
-                Some(pool) if pool.current_num_threads() == self.threads => pool.clone(),
-                _ => {
-                    let pool = rayon::ThreadPoolBuilder::new()
-                        .num_threads(self.threads)
-                        .thread_name(|k| format!("softsphere-{k}"))
-                        .build()
-                        .map_err(|e| RunError::Param(ParamError::new("threads", self.threads, format!("a number of threads the system can start ({e})"))))?;
-                    let pool = std::sync::Arc::new(pool);
-                    self.pool = Some(pool.clone());
-                    pool
-                }
-            };
-            pool.install(|| self.run_steps(steps, report_every, on_progress))
-        } else {
-            self.run_steps(steps, report_every, on_progress)
-        };
+        let result = self.run_steps(steps, report_every, on_progress);
         // Phases are counted wherever they run (the setup evaluation above and observe() too); `other` is the rest
         // of the stepping itself.
         let t = &mut self.timings;
@@ -1313,6 +1291,7 @@ fn effective_mass(p: &Particles, i: usize, j: usize) -> f64 {
 
 struct PairLoop<'a> {
     sim: &'a mut Simulation,
+    team: std::sync::Arc<Team>,
     threads: usize,
     full: bool,
     advance: bool,
@@ -1345,6 +1324,7 @@ impl ModelVisitor for PairLoop<'_> {
 impl PairLoop<'_> {
     /// The force loop with contact records R, updating the store in place.
     fn forces<M: NormalModel, R: Record>(&mut self, model: &M, store: &mut HistoryStore<R>) -> ContactStats {
+        let team = self.team.clone();
         let sim = &mut *self.sim;
         let full = self.full;
         let n = sim.particles.len();
@@ -1497,11 +1477,8 @@ impl PairLoop<'_> {
             }
             (st, history.finish())
         };
-        let parts: Vec<(ContactStats, Rewritten<R>)> = if pieces.len() == 1 {
-            vec![work(pieces.pop().unwrap())]
-        } else {
-            pieces.into_par_iter().map(work).collect()
-        };
+        // Chunk k on member k: the same rows on the same core at every step.
+        let parts: Vec<(ContactStats, Rewritten<R>)> = team.map(pieces, work);
         // Each chunk's spill onto the rows after it, in chunk order.
         for (w, s) in bounds.windows(2).zip(&spill) {
             for (k, (f, t)) in s.0.iter().zip(&s.1).enumerate() {
