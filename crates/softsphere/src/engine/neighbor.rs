@@ -214,7 +214,7 @@ pub fn build<F: Fn(usize, usize) -> bool + Sync>(
             pieces.push((lo, hi, Vec::with_capacity(hi - lo), Fixed(p, im, 0)));
         }
         let built: Vec<(Option<(Vec<u32>, usize)>, usize)> =
-            team.map_balanced(pieces, |(lo, hi, counts, mut out)| (build_rows(&ctx, lo, hi, counts, &mut out), out.len()));
+            team.map(pieces, |(lo, hi, counts, mut out)| (build_rows(&ctx, lo, hi, counts, &mut out), out.len()));
         if built.iter().all(|b| b.0.is_some()) {
             let touching = built.iter().map(|b| b.0.as_ref().map_or(0, |r| r.1)).sum();
             let mut write = 0usize;

@@ -163,9 +163,15 @@ pub struct Simulation {
     /// parallel loop).
     #[serde(skip)]
     spill: Vec<(Vec<Vec3>, Vec<Vec3>, Vec<[f64; 9]>)>,
+    /// Within a run: a box holding every particle's displacement since the neighbour build, m, advanced at each
+    /// drift by the extremes of the velocities (no pass over the positions), and the largest coordinate magnitude
+    /// at its last measurement (for the rounding margin). Measured from the positions only when it no longer
+    /// proves the list good: the list is rebuilt at the same steps as if the positions were measured every step.
+    #[serde(skip, default = "unknown_motion")]
+    moved_bound: (Displacements, f64),
     /// The threads of the parallel regions (made when first needed with `threads` > 1).
     #[serde(skip)]
-    team: std::sync::Arc<Team>,
+    team: OwnTeam,
     /// Contact virial per particle slot at the last observed step (half of each pair contact's branch x force on
     /// each body, all of a wall contact's on the particle), N m, row-major 3 x 3: the stress in slabs.
     #[serde(skip)]
@@ -238,6 +244,7 @@ impl Simulation {
             accumulated: (Vec::new(), Vec::new()),
             spill: Vec::new(),
             team: Default::default(),
+            moved_bound: unknown_motion(),
             particle_virial: Vec::new(),
         })
     }
@@ -245,11 +252,11 @@ impl Simulation {
     /// The team of `threads` threads, started if the count changed.
     fn team(&mut self) -> Result<std::sync::Arc<Team>> {
         let members = self.threads.max(1);
-        if self.team.members() != members {
+        if self.team.0.members() != members {
             let team = Team::with_threads(members).map_err(|e| ParamError::new("threads", self.threads, format!("a number of threads the system can start ({e})")))?;
-            self.team = std::sync::Arc::new(team);
+            self.team = OwnTeam(std::sync::Arc::new(team));
         }
-        Ok(self.team.clone())
+        Ok(self.team.0.clone())
     }
 
     pub fn dimension(&self) -> usize {
@@ -455,7 +462,7 @@ impl Simulation {
     fn check_no_overlap(&self, first_new: usize) -> Result<()> {
         let p = &self.particles;
         let grid = CellGrid::new(&self.domain, 2.0 * p.radius.iter().cloned().fold(0.0, f64::max))?;
-        let list = neighbor::build(&self.domain, &grid, &p.position, &p.radius, 0.0, |_, _| false, &self.team, None, 0);
+        let list = neighbor::build(&self.domain, &grid, &p.position, &p.radius, 0.0, |_, _| false, &self.team.0, None, 0);
         for i in 0..p.len() {
             for e in list.start[i] as usize..list.start[i + 1] as usize {
                 let j = list.partner[e] as usize;
@@ -658,6 +665,8 @@ impl Simulation {
             built_offset: self.domain.lees_edwards.map_or(0.0, |le| le.offset),
             valid: true,
         };
+        let reach = self.particles.position.iter().flat_map(|x| x.iter()).fold(0.0f64, |r, c| if c.abs() > r { c.abs() } else { r });
+        self.moved_bound = (Displacements::ZERO, reach);
         self.rebuilds += 1;
         Ok(())
     }
@@ -741,21 +750,22 @@ impl Simulation {
         Ok(())
     }
 
-    /// A kick of `fraction` of a step with the current forces, then (if `drift`) a full drift, in chunks over the particles (in
-    /// parallel when `threads > 1`). Returns the work of gravity (its force times the mean of the velocities
+    /// A kick of `fraction` of a step with the current forces, then (if `drift`) a full drift, in chunks over the
+    /// particles (on the team's threads). Returns the work of gravity (its force times the mean of the velocities
     /// before and after the kick: m g . (v + v') dt / 2, summed as g . sum m (v + v') dt / 2), the work of the driven
-    /// (frozen) particles on their contacts (the force times their fixed velocity) and, after a drift, the
-    /// displacements since the neighbour build. The contacts' work on the mobile particles is what the kicks add to
+    /// (frozen) particles on their contacts (the force times their fixed velocity) and, after a drift, the range of
+    /// the velocities it moved the particles with and (if `measure`) the displacements since the neighbour build
+    /// with the largest coordinate magnitude. The contacts' work on the mobile particles is what the kicks add to
     /// their kinetic energy besides gravity's: the run takes it from the kinetic energy where velocities are at
     /// whole steps (`settle_contact_work`), not particle by particle here.
-    fn kick(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, Displacements), RunError> {
+    fn kick(&mut self, fraction: f64, drift: bool, measure: bool) -> std::result::Result<Kicked, RunError> {
         let clock = Instant::now();
-        let result = self.kick_particles(fraction, drift);
+        let result = self.kick_particles(fraction, drift, measure);
         self.timings.integrate += clock.elapsed().as_secs_f64();
         result
     }
 
-    fn kick_particles(&mut self, fraction: f64, drift: bool) -> std::result::Result<(f64, f64, Displacements), RunError> {
+    fn kick_particles(&mut self, fraction: f64, drift: bool, measure: bool) -> std::result::Result<Kicked, RunError> {
         const CHUNK: usize = 2048;
         // `half` is this kick's length: half a step, or a whole one when two half kicks are fused.
         let half = fraction * self.time_step;
@@ -767,9 +777,9 @@ impl Simulation {
         let built = &self.neighbors.built_positions;
         let has_built = built.len() == p.position.len();
         let (fc, tc, mass, inv_m, inv_i, frozen) = (&p.contact_force, &p.contact_torque, &p.mass, &p.inv_mass, &p.inv_inertia, &p.frozen);
-        let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (f64, f64, Displacements, Option<usize>) {
+        let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (Kicked, Option<usize>) {
             let mut w_b = 0.0;
-            let mut moved = Displacements::NONE;
+            let mut range = VelocityRange::NONE;
             // Sum of m (v + v') over the chunk (gravity's work), and of the new angular velocities (only whether it
             // is finite).
             let (mut momenta, mut spins) = ([0.0f64; 3], 0.0f64);
@@ -801,17 +811,10 @@ impl Simulation {
                     x[0] += v[0] * dt;
                     x[1] += v[1] * dt;
                     x[2] += v[2] * dt;
+                    range.include(v);
                 }
             }
-            if drift {
-                if has_built {
-                    for (x, b) in xs.iter().zip(&built[r]) {
-                        moved.include(sub(*x, *b));
-                    }
-                } else {
-                    moved = Displacements::UNKNOWN;
-                }
-            }
+            let moved = (drift && measure).then(|| if has_built { Displacements::measure(xs, &built[r]) } else { unknown_motion() });
             // A velocity that is not finite makes these sums not finite: only then is the chunk searched for the first
             // such particle.
             let bad = if (momenta[0] + momenta[1] + momenta[2] + spins).is_finite() {
@@ -819,16 +822,30 @@ impl Simulation {
             } else {
                 (0..xs.len()).find(|&o| !frozen[o] && !(vs[o][0] + vs[o][1] + vs[o][2] + ws[o][0] + ws[o][1] + ws[o][2]).is_finite()).map(|o| base + o)
             };
-            (dot(g, momenta) * (0.5 * half), w_b, moved, bad)
+            (Kicked { gravity_work: dot(g, momenta) * (0.5 * half), driven_work: w_b, range, moved }, bad)
         };
         let chunks: Vec<_> =
             p.position.chunks_mut(CHUNK).zip(p.velocity.chunks_mut(CHUNK)).zip(p.angular_velocity.chunks_mut(CHUNK)).enumerate().collect();
-        let parts: Vec<(f64, f64, Displacements, Option<usize>)> = team.map(chunks, |(ci, ((xs, vs), ws))| body(ci, xs, vs, ws));
-        if let Some(k) = parts.iter().find_map(|part| part.3) {
+        let parts: Vec<(Kicked, Option<usize>)> = team.map(chunks, |(ci, ((xs, vs), ws))| body(ci, xs, vs, ws));
+        if let Some(k) = parts.iter().find_map(|part| part.1) {
             return Err(RunError::NotFinite { step: self.step, particle: self.particles.id[k], what: "velocity" });
         }
         // Summed in chunk order: the same result for any scheduling.
-        Ok(parts.into_iter().fold((0.0, 0.0, Displacements::NONE), |a, b| (a.0 + b.0, a.1 + b.1, a.2.merged(&b.2))))
+        let start = Kicked { gravity_work: 0.0, driven_work: 0.0, range: VelocityRange::NONE, moved: (drift && measure).then_some((Displacements::NONE, 0.0)) };
+        Ok(parts.into_iter().map(|p| p.0).fold(start, |a, b| a.merged(&b)))
+    }
+
+    /// The displacements since the neighbour build and the largest coordinate magnitude, measured from the positions
+    /// (on the team's threads).
+    fn measure_motion(&mut self) -> std::result::Result<(Displacements, f64), RunError> {
+        const CHUNK: usize = 4096;
+        let team = self.team()?;
+        let (x, built) = (&self.particles.position, &self.neighbors.built_positions);
+        if built.len() != x.len() {
+            return Ok(unknown_motion());
+        }
+        let parts = team.map(x.chunks(CHUNK).zip(built.chunks(CHUNK)).collect(), |(x, b)| Displacements::measure(x, b));
+        Ok(parts.iter().fold((Displacements::NONE, 0.0), |a, b| (a.0.merged(&b.0), a.1.max(b.1))))
     }
 
     /// What a run does before its first step, when the state is new or changed: the neighbour list and the forces
@@ -870,9 +887,17 @@ impl Simulation {
         // Velocities sit at whole steps only where someone looks; in between the closing half kick of one step and
         // the opening half kick of the next are one kick (same force), saving a pass over the particles.
         let mut synced = true;
+        // Positions may have been changed since the last run: the first drift measures them.
+        self.moved_bound = unknown_motion();
+        let mut last_range = VelocityRange::NONE;
         for s in 0..steps {
             let n = self.particles.len();
-            let (w_g1, w_b1, moved) = self.kick(if synced { 0.5 } else { 1.0 }, true)?;
+            // The positions are measured in the drift when the bound, advanced as far as the last drift moved it
+            // (twice), could no longer prove the list good.
+            let measure = self.needs_rebuild_after(&self.moved_bound.0.advanced(&last_range, 2.0 * dt, 2.0 * self.moved_bound.1));
+            let kicked = self.kick(if synced { 0.5 } else { 1.0 }, true, measure)?;
+            let (w_g1, w_b1) = (kicked.gravity_work, kicked.driven_work);
+            last_range = kicked.range;
             synced = false;
             for w in self.walls.iter_mut() {
                 w.point = add(w.point, scale(w.velocity, dt));
@@ -887,9 +912,21 @@ impl Simulation {
             }
             let last = s + 1 == steps;
             let full = last || (report_every > 0 && self.step % report_every == 0);
-            // Rebuild (which wraps velocities across sheared boundaries and re-sorts) before any prediction.
-            if self.needs_rebuild_after(&moved) {
-                self.rebuild()?;
+            // Rebuild (which wraps velocities across sheared boundaries and re-sorts) before any prediction; decided
+            // from the measured displacements, as the bound only says when to measure.
+            self.moved_bound = match kicked.moved {
+                Some(measured) => measured,
+                None => (self.moved_bound.0.advanced(&kicked.range, dt, self.moved_bound.1), self.moved_bound.1),
+            };
+            if self.needs_rebuild_after(&self.moved_bound.0) {
+                if kicked.moved.is_none() {
+                    let clock = Instant::now();
+                    self.moved_bound = self.measure_motion()?;
+                    self.timings.integrate += clock.elapsed().as_secs_f64();
+                }
+                if self.needs_rebuild_after(&self.moved_bound.0) {
+                    self.rebuild()?;
+                }
             }
             if self.predict_velocities {
                 // Velocity-dependent laws see the end-of-step velocity predicted with the old forces.
@@ -916,9 +953,9 @@ impl Simulation {
                 self.compute_forces_checked(false, full, true)?;
             }
             let (w_g2, w_b2) = if full {
-                let (g, b, _) = self.kick(0.5, false)?;
+                let kicked = self.kick(0.5, false, false)?;
                 synced = true;
-                (g, b)
+                (kicked.gravity_work, kicked.driven_work)
             } else {
                 (0.0, 0.0)
             };
@@ -1178,6 +1215,73 @@ fn touching_pair<M: NormalModel, R: Record>(
     }
 }
 
+/// A simulation's own team: a clone starts its own threads when it first needs them (clones stepped at once on one
+/// team would run all but one of their regions serially).
+#[derive(Debug, Default)]
+struct OwnTeam(std::sync::Arc<Team>);
+
+impl Clone for OwnTeam {
+    fn clone(&self) -> Self {
+        OwnTeam::default()
+    }
+}
+
+fn unknown_motion() -> (Displacements, f64) {
+    (Displacements::UNKNOWN, f64::INFINITY)
+}
+
+/// What a kick returns (see `Simulation::kick`).
+struct Kicked {
+    /// J
+    gravity_work: f64,
+    driven_work: f64,
+    range: VelocityRange,
+    moved: Option<(Displacements, f64)>,
+}
+
+impl Kicked {
+    fn merged(&self, o: &Kicked) -> Kicked {
+        let moved = match (self.moved, o.moved) {
+            (Some(a), Some(b)) => Some((a.0.merged(&b.0), a.1.max(b.1))),
+            (a, b) => a.or(b),
+        };
+        Kicked { gravity_work: self.gravity_work + o.gravity_work, driven_work: self.driven_work + o.driven_work, range: self.range.merged(&o.range), moved }
+    }
+}
+
+/// The smallest and largest velocity component along each axis of the particles in a drift, m/s (compares, as in
+/// `Displacements`).
+#[derive(Debug, Clone, Copy)]
+struct VelocityRange {
+    lo: Vec3,
+    hi: Vec3,
+}
+
+impl VelocityRange {
+    const NONE: VelocityRange = VelocityRange { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+
+    #[inline(always)]
+    fn include(&mut self, v: Vec3) {
+        for a in 0..3 {
+            if v[a] < self.lo[a] {
+                self.lo[a] = v[a];
+            }
+            if v[a] > self.hi[a] {
+                self.hi[a] = v[a];
+            }
+        }
+    }
+
+    fn merged(&self, o: &VelocityRange) -> VelocityRange {
+        let mut m = *self;
+        for a in 0..3 {
+            m.lo[a] = if o.lo[a] < m.lo[a] { o.lo[a] } else { m.lo[a] };
+            m.hi[a] = if o.hi[a] > m.hi[a] { o.hi[a] } else { m.hi[a] };
+        }
+        m
+    }
+}
+
 /// The particles' displacements since the neighbour build: the largest and the box holding them all (per axis, m).
 /// Extremes by compare, not f64::max/min, whose NaN handling chains several instructions per particle (a NaN
 /// position is the kick's to report).
@@ -1193,6 +1297,48 @@ impl Displacements {
     const NONE: Displacements = Displacements { largest2: 0.0, lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
     /// No list to measure from: anything may have moved anywhere.
     const UNKNOWN: Displacements = Displacements { largest2: f64::INFINITY, lo: [f64::NEG_INFINITY; 3], hi: [f64::INFINITY; 3] };
+
+    /// Every particle where the list was built.
+    const ZERO: Displacements = Displacements { largest2: 0.0, lo: [0.0; 3], hi: [0.0; 3] };
+
+    /// A box that holds every displacement after a drift of `dt` with velocities in `v`, given this box before it
+    /// and `reach`, the largest coordinate magnitude when it was last measured (m): widened on each side by several
+    /// roundings of the positions' drifts and differences. Its largest displacement is that of its farthest corner.
+    fn advanced(&self, v: &VelocityRange, dt: f64, reach: f64) -> Displacements {
+        let mut b = *self;
+        let mut corner2 = 0.0;
+        for a in 0..3 {
+            if !(v.lo[a] <= v.hi[a]) {
+                // No particle drifted.
+                return *self;
+            }
+            let (step_lo, step_hi) = (v.lo[a] * dt, v.hi[a] * dt);
+            let margin = 4.0 * f64::EPSILON * (reach + self.lo[a].abs() + self.hi[a].abs() + step_lo.abs() + step_hi.abs());
+            b.lo[a] = self.lo[a] + step_lo - margin;
+            b.hi[a] = self.hi[a] + step_hi + margin;
+            let far = b.lo[a].abs().max(b.hi[a].abs());
+            corner2 += far * far;
+        }
+        b.largest2 = if corner2.is_nan() { f64::INFINITY } else { corner2 };
+        b
+    }
+
+    /// The displacements of `positions` from `built` and the largest coordinate magnitude among them, m.
+    #[inline(always)]
+    fn measure(positions: &[Vec3], built: &[Vec3]) -> (Displacements, f64) {
+        let mut moved = Displacements::NONE;
+        let mut reach = 0.0f64;
+        for (x, b) in positions.iter().zip(built) {
+            moved.include(sub(*x, *b));
+            for a in 0..3 {
+                let c = x[a].abs();
+                if c > reach {
+                    reach = c;
+                }
+            }
+        }
+        (moved, reach)
+    }
 
     /// The largest displacement, m.
     fn largest(&self) -> f64 {
@@ -1581,6 +1727,41 @@ impl ModelVisitor for WallLoop<'_> {
                 }
             }
             wall.force = total;
+        }
+    }
+}
+
+#[cfg(test)]
+mod motion_bound_tests {
+    use super::*;
+    use crate::engine::generate::Rng;
+
+    #[test]
+    fn the_advanced_bound_holds_the_measured_displacements_to_the_last_rounding() {
+        // Particles far from the origin (coordinates ~1e6 m: their roundings are ~1e-10 m) drifting with random
+        // velocities, as the kick moves them: after every drift the box advanced by the velocity range must hold
+        // every displacement measured from the positions, and its largest displacement the measured largest.
+        let mut rng = Rng::new(5);
+        let n = 200;
+        let built: Vec<Vec3> = (0..n).map(|_| [1e6 * (rng.uniform() - 0.5), 3e5 + rng.uniform(), -7e5 * rng.uniform()]).collect();
+        let mut x = built.clone();
+        let dt = 1e-3;
+        let (mut bound, reach) = (Displacements::ZERO, Displacements::measure(&x, &built).1);
+        for step in 0..2000 {
+            let mut range = VelocityRange::NONE;
+            for xk in x.iter_mut() {
+                let v = [rng.normal() * 1e-4, 3e-5 + rng.normal() * 1e-5, rng.normal() * 1e-7];
+                for a in 0..3 {
+                    xk[a] += v[a] * dt;
+                }
+                range.include(v);
+            }
+            bound = bound.advanced(&range, dt, reach);
+            let (measured, _) = Displacements::measure(&x, &built);
+            for a in 0..3 {
+                assert!(bound.lo[a] <= measured.lo[a] && measured.hi[a] <= bound.hi[a], "step {step}, axis {a}: {measured:?} outside {bound:?}");
+            }
+            assert!(measured.largest2 <= bound.largest2, "step {step}");
         }
     }
 }

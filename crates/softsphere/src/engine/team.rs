@@ -6,8 +6,13 @@
 //! parallel regions. On rayon's pool each region ended 30-40 us after its slowest share (measured on a 2-core VM:
 //! the idle worker had gone to sleep and was woken through the kernel, and so was the caller that waited for it),
 //! several percent of the step. A team member that spins between regions starts at once, as an OpenMP thread with
-//! an active wait policy or a busy-polling MPI rank does. Results do not depend on the team: every region hands out
-//! fixed shares and the caller combines them in order.
+//! an active wait policy or a busy-polling MPI rank does.
+//!
+//! A region is a list of items. Member k first takes the k-th contiguous block of them (the same rows on the same
+//! core at every step: their data stay in its cache), then any item no member has begun: a member the system has
+//! descheduled (more runnable threads than cores) delays a region only by the item it is in, not by its whole
+//! share. Results do not depend on who computed what: each item's result is kept in its place, and the caller
+//! combines them in order.
 
 use std::any::Any;
 use std::cell::UnsafeCell;
@@ -17,34 +22,74 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// How long a member spins for the next region before it sleeps (between runs, or in a long serial stretch).
-const SPIN: Duration = Duration::from_millis(2);
+/// How long a thread waits on a core it keeps to itself: longer than a region's imbalance and the serial code
+/// between regions take, short enough that a wait for a thread the system has descheduled soon lets others have
+/// the core.
+const SPIN: Duration = Duration::from_micros(50);
+/// How long a member waits for the next region, yielding its core to any other runnable thread, before it sleeps
+/// (between runs, or in a long serial stretch such as a neighbour rebuild).
+const WAIT: Duration = Duration::from_millis(2);
 
+/// A wait: spinning for `SPIN`, then yielding the core at every round.
+struct Waiter {
+    clock: Instant,
+    spins: u32,
+    yielding: bool,
+}
+
+impl Waiter {
+    fn new() -> Waiter {
+        Waiter { clock: Instant::now(), spins: 0, yielding: false }
+    }
+
+    #[inline(always)]
+    fn pause(&mut self) {
+        if self.yielding {
+            std::thread::yield_now();
+            return;
+        }
+        std::hint::spin_loop();
+        self.spins = self.spins.wrapping_add(1);
+        if self.spins.is_multiple_of(64) && self.clock.elapsed() > SPIN {
+            self.yielding = true;
+        }
+    }
+
+    /// Whether the wait has lasted `WAIT` (known only once it yields).
+    fn long(&self) -> bool {
+        self.yielding && self.clock.elapsed() > WAIT
+    }
+}
+
+/// A region's work for one member (its index). It may be called for a member more than once, or not at all: it
+/// takes its items through `Items`, which hands each out once.
 type Job<'a> = dyn Fn(usize) + Sync + 'a;
 
 struct Shared {
-    /// Counts the regions (and the stop); a member runs the job once it sees a new value.
+    /// Counts the regions (and the stop); a member looks at the region once it sees a new value.
     epoch: AtomicU64,
-    /// The current region's job. Written by the caller only while no member runs one (all finished the last
-    /// region), before the epoch is advanced (release); read by a member after it sees that epoch (acquire).
+    /// The open region's job. Written by the caller while the region is closed and no member is inside, before it
+    /// opens the region (`closed` set false, release); read by a member that has entered and seen it open (acquire).
     job: UnsafeCell<Option<*const Job<'static>>>,
-    /// Members (other than the caller) done with the current region.
-    done: AtomicUsize,
+    /// No member may enter the region (its items are all done, or none is open).
+    closed: AtomicBool,
+    /// Members inside the region: counted before they look at `closed` (the caller closes it and then waits for
+    /// none to be inside: one that entered before the close is waited for, one after sees it closed).
+    inside: AtomicUsize,
     stop: AtomicBool,
     /// Members asleep, or on their way to sleep (changed under `lock`).
     sleeping: AtomicUsize,
     lock: Mutex<()>,
     wake: Condvar,
-    panic: Mutex<Option<Box<dyn Any + Send>>>,
 }
 
-// SAFETY: `job` is the only field without its own synchronisation; its accesses are ordered by `epoch` and `done`
-// as described there.
+// SAFETY: `job` is the only field without its own synchronisation; its accesses are ordered by `closed` and
+// `inside` as described there.
 unsafe impl Sync for Shared {}
 unsafe impl Send for Shared {}
 
 /// A team of `members` threads (the caller and `members - 1` spawned ones). Cheap to share; a region started
-/// while another runs on the same team (another thread's, or one nested in a job) runs all its shares on its caller.
+/// while another runs on the same team (another thread's, or one nested in an item) runs on its caller alone.
 pub struct Team {
     members: usize,
     shared: Arc<Shared>,
@@ -64,6 +109,77 @@ impl std::fmt::Debug for Team {
     }
 }
 
+/// The items of one region: who may take which, their results, and the first panic.
+struct Items<T, U> {
+    members: usize,
+    inputs: Vec<Mutex<Option<T>>>,
+    taken: Vec<AtomicBool>,
+    outputs: Vec<Mutex<Option<U>>>,
+    finished: AtomicUsize,
+    panic: Mutex<Option<Box<dyn Any + Send>>>,
+}
+
+fn lock<X>(m: &Mutex<X>) -> std::sync::MutexGuard<'_, X> {
+    // A panic inside an item is caught and raised by the caller; no guard is held across it.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl<T: Send, U: Send> Items<T, U> {
+    fn new(items: Vec<T>, members: usize) -> Self {
+        let n = items.len();
+        Items {
+            members,
+            inputs: items.into_iter().map(|t| Mutex::new(Some(t))).collect(),
+            taken: (0..n).map(|_| AtomicBool::new(false)).collect(),
+            outputs: (0..n).map(|_| Mutex::new(None)).collect(),
+            finished: AtomicUsize::new(0),
+            panic: Mutex::new(None),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// Member `k`'s work: its own block in order, then what is left of the others' (from their ends).
+    fn work<F: Fn(T) -> U>(&self, k: usize, f: &F) {
+        let (n, m) = (self.len(), self.members);
+        for i in k * n / m..(k + 1) * n / m {
+            self.take(i, f);
+        }
+        for other in (1..m).map(|o| (k + o) % m) {
+            for i in (other * n / m..(other + 1) * n / m).rev() {
+                self.take(i, f);
+            }
+        }
+    }
+
+    fn take<F: Fn(T) -> U>(&self, i: usize, f: &F) {
+        if self.taken[i].load(Ordering::Relaxed) || self.taken[i].swap(true, Ordering::Acquire) {
+            return;
+        }
+        let item = lock(&self.inputs[i]).take().expect("an item is taken once");
+        match panic::catch_unwind(AssertUnwindSafe(|| f(item))) {
+            Ok(result) => *lock(&self.outputs[i]) = Some(result),
+            Err(payload) => {
+                lock(&self.panic).get_or_insert(payload);
+            }
+        }
+        self.finished.fetch_add(1, Ordering::Release);
+    }
+
+    fn all_finished(&self) -> bool {
+        self.finished.load(Ordering::Acquire) == self.len()
+    }
+
+    fn results(self) -> Vec<U> {
+        if let Some(payload) = self.panic.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            panic::resume_unwind(payload);
+        }
+        self.outputs.into_iter().map(|u| u.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has a result")).collect()
+    }
+}
+
 impl Team {
     /// A team of one: every region runs on the caller.
     pub fn serial() -> Team {
@@ -76,12 +192,12 @@ impl Team {
         let shared = Arc::new(Shared {
             epoch: AtomicU64::new(0),
             job: UnsafeCell::new(None),
-            done: AtomicUsize::new(0),
+            closed: AtomicBool::new(true),
+            inside: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
             sleeping: AtomicUsize::new(0),
             lock: Mutex::new(()),
             wake: Condvar::new(),
-            panic: Mutex::new(None),
         });
         let mut team = Team { members, shared, busy: AtomicBool::new(false), handles: Vec::new() };
         for member in 1..members {
@@ -97,99 +213,17 @@ impl Team {
         self.members
     }
 
-    /// Runs `share(k)` for every member k in 0..members (k = 0 on the caller) and returns when all have returned. A
-    /// panic in a share is raised here once every share has ended.
-    pub fn run<F: Fn(usize) + Sync>(&self, share: F) {
-        if self.members == 1 || self.busy.compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed).is_err() {
-            for k in 0..self.members {
-                share(k);
-            }
-            return;
-        }
-        let s = &*self.shared;
-        let job: &Job<'_> = &share;
-        // SAFETY: the lifetime is erased only while the job runs: `Finish` below waits, also when the caller's share
-        // panics, until every member has returned from it, and no member reads `job` before the next epoch.
-        unsafe {
-            *s.job.get() = Some(std::mem::transmute::<*const Job<'_>, *const Job<'static>>(job as *const Job<'_>));
-        }
-        s.done.store(0, Ordering::Relaxed);
-        s.epoch.fetch_add(1, Ordering::SeqCst);
-        if s.sleeping.load(Ordering::SeqCst) > 0 {
-            let _guard = s.lock.lock().unwrap_or_else(|e| e.into_inner());
-            s.wake.notify_all();
-        }
-        struct Finish<'a>(&'a Team);
-        impl Drop for Finish<'_> {
-            fn drop(&mut self) {
-                let s = &*self.0.shared;
-                let clock = Instant::now();
-                let mut spins = 0u32;
-                while s.done.load(Ordering::Acquire) < self.0.members - 1 {
-                    std::hint::spin_loop();
-                    spins = spins.wrapping_add(1);
-                    // A member the system has descheduled: let it have the core.
-                    if spins.is_multiple_of(1024) && clock.elapsed() > SPIN {
-                        std::thread::yield_now();
-                    }
-                }
-                // SAFETY: no member runs the job now; the pointer must not outlive the region.
-                unsafe { *s.job.get() = None };
-                if std::thread::panicking() {
-                    // The caller's own panic is the one raised; a member's would otherwise surface in the next region.
-                    s.panic.lock().unwrap_or_else(|e| e.into_inner()).take();
-                }
-                self.0.busy.store(false, Ordering::Release);
-            }
-        }
-        let finish = Finish(self);
-        share(0);
-        drop(finish);
-        if let Some(payload) = s.panic.lock().unwrap_or_else(|e| e.into_inner()).take() {
-            panic::resume_unwind(payload);
-        }
-    }
-
-    /// `f` applied to each item, in parallel, the results in item order. Member k takes the k-th of `members`
-    /// contiguous blocks of items (items k * n / members up to (k + 1) * n / members).
+    /// `f` applied to each item, in parallel, the results in item order (see the module's notes for who takes
+    /// which). A panic in `f` is raised here once every item has ended.
     pub fn map<T: Send, U: Send, F: Fn(T) -> U + Sync>(&self, items: Vec<T>, f: F) -> Vec<U> {
-        let n = items.len();
-        if self.members == 1 || n <= 1 {
+        if self.members == 1 || items.len() <= 1 || self.busy.compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed).is_err() {
             return items.into_iter().map(f).collect();
         }
-        let members = self.members;
-        let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
-        let outputs: Vec<Mutex<Option<U>>> = (0..n).map(|_| Mutex::new(None)).collect();
-        self.run(|k| {
-            for i in k * n / members..(k + 1) * n / members {
-                let item = inputs[i].lock().unwrap_or_else(|e| e.into_inner()).take().expect("each item is taken once");
-                let result = f(item);
-                *outputs[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
-            }
-        });
-        outputs.into_iter().map(|u| u.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has a result")).collect()
-    }
-
-    /// `f` applied to each item, in parallel, the results in item order; each member takes the next item not yet
-    /// taken (for items of uneven cost).
-    pub fn map_balanced<T: Send, U: Send, F: Fn(T) -> U + Sync>(&self, items: Vec<T>, f: F) -> Vec<U> {
-        let n = items.len();
-        if self.members == 1 || n <= 1 {
-            return items.into_iter().map(f).collect();
-        }
-        let next = AtomicUsize::new(0);
-        let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
-        let outputs: Vec<Mutex<Option<U>>> = (0..n).map(|_| Mutex::new(None)).collect();
-        self.run(|_| loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            if i >= n {
-                break;
-            }
-            let item = inputs[i].lock().unwrap_or_else(|e| e.into_inner()).take().expect("each item is taken once");
-            let result = f(item);
-            *outputs[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
-        });
-        outputs.into_iter().map(|u| u.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has a result")).collect()
+        let items = Items::new(items, self.members);
+        let job = |k: usize| items.work(k, &f);
+        self.region(&job, || items.all_finished());
+        self.busy.store(false, Ordering::Release);
+        items.results()
     }
 
     /// `out[k] = f(k)` for every k, in `members` contiguous blocks in parallel.
@@ -203,6 +237,35 @@ impl Team {
             }
         });
     }
+
+    /// Opens a region with `job`, runs the caller's part, waits until `finished()`, closes the region and returns
+    /// once no member is inside it. `job` must not panic (items catch their own panics).
+    fn region(&self, job: &Job<'_>, finished: impl Fn() -> bool) {
+        let s = &*self.shared;
+        // SAFETY: the lifetime is erased only while the region is open: below, the region is closed and no member
+        // is inside it when this returns, and no member reads `job` outside an open region.
+        unsafe {
+            *s.job.get() = Some(std::mem::transmute::<*const Job<'_>, *const Job<'static>>(job as *const Job<'_>));
+        }
+        s.closed.store(false, Ordering::SeqCst);
+        s.epoch.fetch_add(1, Ordering::SeqCst);
+        if s.sleeping.load(Ordering::SeqCst) > 0 {
+            let _guard = lock(&s.lock);
+            s.wake.notify_all();
+        }
+        job(0);
+        let mut wait = Waiter::new();
+        while !finished() {
+            wait.pause();
+        }
+        s.closed.store(true, Ordering::SeqCst);
+        let mut wait = Waiter::new();
+        while s.inside.load(Ordering::SeqCst) > 0 {
+            wait.pause();
+        }
+        // SAFETY: the region is closed and empty; the pointer must not outlive it.
+        unsafe { *s.job.get() = None };
+    }
 }
 
 impl Drop for Team {
@@ -214,7 +277,7 @@ impl Drop for Team {
         s.stop.store(true, Ordering::SeqCst);
         s.epoch.fetch_add(1, Ordering::SeqCst);
         {
-            let _guard = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+            let _guard = lock(&s.lock);
             s.wake.notify_all();
         }
         for h in self.handles.drain(..) {
@@ -230,28 +293,27 @@ fn member_loop(s: &Shared, member: usize) {
         if s.stop.load(Ordering::SeqCst) {
             return;
         }
-        // SAFETY: the caller set the job before advancing the epoch and keeps it alive until `done` counts us.
-        let job = unsafe { &*(*s.job.get()).expect("a region's job is set before its epoch") };
-        if let Err(payload) = panic::catch_unwind(AssertUnwindSafe(|| job(member))) {
-            *s.panic.lock().unwrap_or_else(|e| e.into_inner()) = Some(payload);
+        s.inside.fetch_add(1, Ordering::SeqCst);
+        if !s.closed.load(Ordering::SeqCst) {
+            // SAFETY: the region is open and counts us inside: the caller keeps the job alive until we leave.
+            let job = unsafe { &*(*s.job.get()).expect("an open region has a job") };
+            job(member);
         }
-        s.done.fetch_add(1, Ordering::Release);
+        s.inside.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
-/// Waits for an epoch after `seen`: spinning, then (after `SPIN` without one) asleep.
+/// Waits for an epoch after `seen`: spinning, yielding, then (after `WAIT` without one) asleep.
 fn next_epoch(s: &Shared, seen: u64) -> u64 {
-    let clock = Instant::now();
-    let mut spins = 0u32;
+    let mut wait = Waiter::new();
     loop {
         let e = s.epoch.load(Ordering::Acquire);
         if e != seen {
             return e;
         }
-        std::hint::spin_loop();
-        spins = spins.wrapping_add(1);
-        if spins.is_multiple_of(1024) && clock.elapsed() > SPIN {
-            let mut guard = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+        wait.pause();
+        if wait.long() {
+            let mut guard = lock(&s.lock);
             // Counted before the epoch is checked again: a caller that advances it after this sees the count and
             // wakes us (it takes the lock, so not before we wait); one that advanced it before is seen here.
             s.sleeping.fetch_add(1, Ordering::SeqCst);
@@ -267,91 +329,81 @@ fn next_epoch(s: &Shared, seen: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::AtomicUsize;
 
     #[test]
-    fn every_member_runs_its_share_once_per_region() {
+    fn map_keeps_item_order_for_any_team() {
         for members in 1..=4 {
             let team = Team::with_threads(members).unwrap();
-            let counts: Vec<AtomicUsize> = (0..members).map(|_| AtomicUsize::new(0)).collect();
-            for _ in 0..2000 {
-                team.run(|k| {
-                    counts[k].fetch_add(1, Ordering::Relaxed);
-                });
+            for n in [0usize, 1, 2, 3, 17, 64] {
+                for _ in 0..200 {
+                    assert_eq!(team.map((0..n).collect(), |x| x * x), (0..n).map(|x| x * x).collect::<Vec<_>>(), "{members} members");
+                }
             }
-            assert!(counts.iter().all(|c| c.load(Ordering::Relaxed) == 2000), "{members} members");
         }
     }
 
     #[test]
-    fn map_keeps_item_order_and_fill_covers_every_index() {
+    fn fill_covers_every_index() {
         let team = Team::with_threads(3).unwrap();
-        let items: Vec<usize> = (0..17).collect();
-        assert_eq!(team.map(items, |x| x * x), (0..17).map(|x| x * x).collect::<Vec<_>>());
         let mut out = vec![0usize; 1001];
         team.fill(&mut out, |k| k + 1);
         assert!(out.iter().enumerate().all(|(k, &v)| v == k + 1));
-        assert_eq!(team.map_balanced((0..40).collect(), |x: u64| x + 1), (1..41).collect::<Vec<u64>>());
     }
 
     #[test]
     fn members_asleep_are_woken() {
         let team = Team::with_threads(2).unwrap();
-        let hits = AtomicUsize::new(0);
         for _ in 0..3 {
-            std::thread::sleep(SPIN * 3);
-            team.run(|_| {
-                hits.fetch_add(1, Ordering::Relaxed);
-            });
+            std::thread::sleep(WAIT * 3);
+            assert_eq!(team.map(vec![1, 2], |x| x + 1), vec![2, 3]);
         }
-        assert_eq!(hits.load(Ordering::Relaxed), 6);
     }
 
     #[test]
-    fn nested_and_concurrent_regions_run_all_shares() {
+    fn a_member_that_never_comes_leaves_its_items_to_the_others() {
+        // More busy threads than cores: the regions still end, the caller taking over what is not begun.
         let team = Arc::new(Team::with_threads(2).unwrap());
-        let hits = AtomicUsize::new(0);
-        team.run(|_| team.run(|_| {
-            hits.fetch_add(1, Ordering::Relaxed);
-        }));
-        assert_eq!(hits.load(Ordering::Relaxed), 4);
-        let total = Arc::new(AtomicUsize::new(0));
-        let threads: Vec<_> = (0..3)
+        let hogs: Vec<_> = (0..3)
             .map(|_| {
-                let (team, total) = (team.clone(), total.clone());
+                let team = team.clone();
                 std::thread::spawn(move || {
-                    for _ in 0..500 {
-                        team.run(|_| {
-                            total.fetch_add(1, Ordering::Relaxed);
-                        });
+                    let mut total = 0u64;
+                    for r in 0..300u64 {
+                        total += team.map((0..8u64).collect(), |x| x + r).iter().sum::<u64>();
                     }
+                    total
                 })
             })
             .collect();
-        threads.into_iter().for_each(|t| t.join().unwrap());
-        assert_eq!(total.load(Ordering::Relaxed), 3000);
+        let expected: u64 = (0..300u64).map(|r| (0..8u64).map(|x| x + r).sum::<u64>()).sum();
+        for h in hogs {
+            assert_eq!(h.join().unwrap(), expected);
+        }
     }
 
     #[test]
-    fn a_panicking_share_is_raised_after_all_shares_end() {
+    fn nested_regions_run_on_their_caller() {
+        let team = Team::with_threads(2).unwrap();
+        let got = team.map(vec![10, 20], |x| team.map(vec![x, x + 1], |y| y * 2).iter().sum::<i32>());
+        assert_eq!(got, vec![42, 82]);
+    }
+
+    #[test]
+    fn a_panicking_item_is_raised_after_all_items_end() {
         let team = Team::with_threads(2).unwrap();
         let finished = AtomicUsize::new(0);
         let result = panic::catch_unwind(AssertUnwindSafe(|| {
-            team.run(|k| {
-                if k == 1 {
-                    panic!("share 1 fails");
+            team.map((0..6).collect(), |k: usize| {
+                if k == 4 {
+                    panic!("item 4 fails");
                 }
-                std::thread::sleep(Duration::from_millis(5));
+                std::thread::sleep(Duration::from_millis(2));
                 finished.fetch_add(1, Ordering::SeqCst);
             })
         }));
         assert!(result.is_err());
-        assert_eq!(finished.load(Ordering::SeqCst), 1);
-        // The team still works.
-        let hits = AtomicUsize::new(0);
-        team.run(|_| {
-            hits.fetch_add(1, Ordering::Relaxed);
-        });
-        assert_eq!(hits.load(Ordering::Relaxed), 2);
+        assert_eq!(finished.load(Ordering::SeqCst), 5);
+        // The team still works, and the panic does not surface again.
+        assert_eq!(team.map(vec![1, 2, 3], |x| x * 3), vec![3, 6, 9]);
     }
 }

@@ -702,8 +702,11 @@ fn the_list_holds_every_touching_pair_while_the_flow_carries_the_particles_along
         sim.invalidate_forces();
         let (mut kept_past_classic, mut contacts_seen) = (0usize, 0usize);
         let rebuilds0 = sim.rebuilds;
-        for step in 0..600 {
-            sim.run(1, 0, |_| true).unwrap();
+        // One run, checked after every step: within a run the list is kept on a bound of the displacements
+        // advanced by the velocities, and the positions are measured only when it no longer proves the list good.
+        let mut step = 0;
+        sim.run(600, 1, |sim| {
+            step += 1;
             let p = &sim.particles;
             let ns = &sim.neighbors;
             let largest = p.position.iter().zip(&ns.built_positions).map(|(x, b)| norm2(sub(*x, *b)).sqrt()).fold(0.0, f64::max);
@@ -729,7 +732,9 @@ fn the_list_holds_every_touching_pair_while_the_flow_carries_the_particles_along
                     }
                 }
             }
-        }
+            true
+        })
+        .unwrap();
         assert!(contacts_seen > 1000, "drift {drift}: only {contacts_seen} contacts seen");
         assert!(sim.rebuilds > rebuilds0 + 1, "drift {drift}: rebuilds {} -> {}", rebuilds0, sim.rebuilds);
         if drift > 0.0 {
@@ -759,16 +764,18 @@ fn a_head_on_pair_just_outside_the_list_is_listed_before_it_touches() {
     sim.set_skin(skin).unwrap();
     let dt = contact_time(&sim, 2.0) / 50.0;
     sim.set_time_step(dt).unwrap();
-    let mut overlapping_steps = 0;
-    for step in 0..4000 {
-        sim.run(1, 0, |_| true).unwrap();
+    let (mut overlapping_steps, mut step) = (0, 0);
+    sim.run(4000, 1, |sim| {
+        step += 1;
         let p = &sim.particles;
         let d = norm2(sub(p.position[1], p.position[0])).sqrt();
         if d < 2.0 * r {
             overlapping_steps += 1;
             assert_eq!(sim.neighbors.partner.len(), 1, "step {step}: the overlapping pair is not listed");
         }
-    }
+        true
+    })
+    .unwrap();
     assert!(overlapping_steps > 20, "the spheres overlapped on {overlapping_steps} steps");
     let index = sim.particles.index_of_id();
     let v0 = sim.particles.velocity[index[0] as usize][0];
