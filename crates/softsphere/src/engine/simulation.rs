@@ -779,7 +779,7 @@ impl Simulation {
         let (fc, tc, mass, inv_m, inv_i, frozen) = (&p.contact_force, &p.contact_torque, &p.mass, &p.inv_mass, &p.inv_inertia, &p.frozen);
         let body = |ci: usize, xs: &mut [Vec3], vs: &mut [Vec3], ws: &mut [Vec3]| -> (Kicked, Option<usize>) {
             let mut w_b = 0.0;
-            let mut range = VelocityRange::NONE;
+            let mut range = AxisRange::NONE;
             // Sum of m (v + v') over the chunk (gravity's work), and of the new angular velocities (only whether it
             // is finite).
             let (mut momenta, mut spins) = ([0.0f64; 3], 0.0f64);
@@ -831,7 +831,7 @@ impl Simulation {
             return Err(RunError::NotFinite { step: self.step, particle: self.particles.id[k], what: "velocity" });
         }
         // Summed in chunk order: the same result for any scheduling.
-        let start = Kicked { gravity_work: 0.0, driven_work: 0.0, range: VelocityRange::NONE, moved: (drift && measure).then_some((Displacements::NONE, 0.0)) };
+        let start = Kicked { gravity_work: 0.0, driven_work: 0.0, range: AxisRange::NONE, moved: (drift && measure).then_some((Displacements::NONE, 0.0)) };
         Ok(parts.into_iter().map(|p| p.0).fold(start, |a, b| a.merged(&b)))
     }
 
@@ -889,7 +889,7 @@ impl Simulation {
         let mut synced = true;
         // Positions may have been changed since the last run: the first drift measures them.
         self.moved_bound = unknown_motion();
-        let mut last_range = VelocityRange::NONE;
+        let mut last_range = AxisRange::NONE;
         for s in 0..steps {
             let n = self.particles.len();
             // The positions are measured in the drift when the bound, advanced as far as the last drift moved it
@@ -1235,7 +1235,7 @@ struct Kicked {
     /// J
     gravity_work: f64,
     driven_work: f64,
-    range: VelocityRange,
+    range: AxisRange,
     moved: Option<(Displacements, f64)>,
 }
 
@@ -1249,16 +1249,17 @@ impl Kicked {
     }
 }
 
-/// The smallest and largest velocity component along each axis of the particles in a drift, m/s (compares, as in
-/// `Displacements`).
+/// The smallest and largest component along each axis of a set of vectors (the velocities of a drift, m/s; the
+/// displacements since a build, m). Extremes by compare, not f64::max/min, whose NaN handling chains several
+/// instructions per vector.
 #[derive(Debug, Clone, Copy)]
-struct VelocityRange {
+struct AxisRange {
     lo: Vec3,
     hi: Vec3,
 }
 
-impl VelocityRange {
-    const NONE: VelocityRange = VelocityRange { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+impl AxisRange {
+    const NONE: AxisRange = AxisRange { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
 
     #[inline(always)]
     fn include(&mut self, v: Vec3) {
@@ -1272,7 +1273,7 @@ impl VelocityRange {
         }
     }
 
-    fn merged(&self, o: &VelocityRange) -> VelocityRange {
+    fn merged(&self, o: &AxisRange) -> AxisRange {
         let mut m = *self;
         for a in 0..3 {
             m.lo[a] = if o.lo[a] < m.lo[a] { o.lo[a] } else { m.lo[a] };
@@ -1289,22 +1290,21 @@ impl VelocityRange {
 struct Displacements {
     /// The largest, squared (m^2).
     largest2: f64,
-    lo: Vec3,
-    hi: Vec3,
+    range: AxisRange,
 }
 
 impl Displacements {
-    const NONE: Displacements = Displacements { largest2: 0.0, lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+    const NONE: Displacements = Displacements { largest2: 0.0, range: AxisRange::NONE };
     /// No list to measure from: anything may have moved anywhere.
-    const UNKNOWN: Displacements = Displacements { largest2: f64::INFINITY, lo: [f64::NEG_INFINITY; 3], hi: [f64::INFINITY; 3] };
+    const UNKNOWN: Displacements = Displacements { largest2: f64::INFINITY, range: AxisRange { lo: [f64::NEG_INFINITY; 3], hi: [f64::INFINITY; 3] } };
 
     /// Every particle where the list was built.
-    const ZERO: Displacements = Displacements { largest2: 0.0, lo: [0.0; 3], hi: [0.0; 3] };
+    const ZERO: Displacements = Displacements { largest2: 0.0, range: AxisRange { lo: [0.0; 3], hi: [0.0; 3] } };
 
     /// A box that holds every displacement after a drift of `dt` with velocities in `v`, given this box before it
     /// and `reach`, the largest coordinate magnitude when it was last measured (m): widened on each side by several
     /// roundings of the positions' drifts and differences. Its largest displacement is that of its farthest corner.
-    fn advanced(&self, v: &VelocityRange, dt: f64, reach: f64) -> Displacements {
+    fn advanced(&self, v: &AxisRange, dt: f64, reach: f64) -> Displacements {
         let mut b = *self;
         let mut corner2 = 0.0;
         for a in 0..3 {
@@ -1313,10 +1313,10 @@ impl Displacements {
                 return *self;
             }
             let (step_lo, step_hi) = (v.lo[a] * dt, v.hi[a] * dt);
-            let margin = 4.0 * f64::EPSILON * (reach + self.lo[a].abs() + self.hi[a].abs() + step_lo.abs() + step_hi.abs());
-            b.lo[a] = self.lo[a] + step_lo - margin;
-            b.hi[a] = self.hi[a] + step_hi + margin;
-            let far = b.lo[a].abs().max(b.hi[a].abs());
+            let margin = 4.0 * f64::EPSILON * (reach + self.range.lo[a].abs() + self.range.hi[a].abs() + step_lo.abs() + step_hi.abs());
+            b.range.lo[a] = self.range.lo[a] + step_lo - margin;
+            b.range.hi[a] = self.range.hi[a] + step_hi + margin;
+            let far = b.range.lo[a].abs().max(b.range.hi[a].abs());
             corner2 += far * far;
         }
         b.largest2 = if corner2.is_nan() { f64::INFINITY } else { corner2 };
@@ -1351,14 +1351,7 @@ impl Displacements {
         if d2 > self.largest2 {
             self.largest2 = d2;
         }
-        for a in 0..3 {
-            if d[a] < self.lo[a] {
-                self.lo[a] = d[a];
-            }
-            if d[a] > self.hi[a] {
-                self.hi[a] = d[a];
-            }
-        }
+        self.range.include(d);
     }
 
     fn merged(&self, o: &Displacements) -> Displacements {
@@ -1366,10 +1359,7 @@ impl Displacements {
         if o.largest2 > m.largest2 {
             m.largest2 = o.largest2;
         }
-        for a in 0..3 {
-            m.lo[a] = if o.lo[a] < m.lo[a] { o.lo[a] } else { m.lo[a] };
-            m.hi[a] = if o.hi[a] > m.hi[a] { o.hi[a] } else { m.hi[a] };
-        }
+        m.range = m.range.merged(&o.range);
         m
     }
 
@@ -1379,9 +1369,9 @@ impl Displacements {
         let mut centre = [0.0; 3];
         let mut half2 = 0.0;
         for a in 0..3 {
-            if self.hi[a] >= self.lo[a] {
-                centre[a] = 0.5 * (self.lo[a] + self.hi[a]);
-                half2 += (0.5 * (self.hi[a] - self.lo[a])).powi(2);
+            if self.range.hi[a] >= self.range.lo[a] {
+                centre[a] = 0.5 * (self.range.lo[a] + self.range.hi[a]);
+                half2 += (0.5 * (self.range.hi[a] - self.range.lo[a])).powi(2);
             }
         }
         (centre, half2.sqrt())
@@ -1748,7 +1738,7 @@ mod motion_bound_tests {
         let dt = 1e-3;
         let (mut bound, reach) = (Displacements::ZERO, Displacements::measure(&x, &built).1);
         for step in 0..2000 {
-            let mut range = VelocityRange::NONE;
+            let mut range = AxisRange::NONE;
             for xk in x.iter_mut() {
                 let v = [rng.normal() * 1e-4, 3e-5 + rng.normal() * 1e-5, rng.normal() * 1e-7];
                 for a in 0..3 {
@@ -1759,7 +1749,7 @@ mod motion_bound_tests {
             bound = bound.advanced(&range, dt, reach);
             let (measured, _) = Displacements::measure(&x, &built);
             for a in 0..3 {
-                assert!(bound.lo[a] <= measured.lo[a] && measured.hi[a] <= bound.hi[a], "step {step}, axis {a}: {measured:?} outside {bound:?}");
+                assert!(bound.range.lo[a] <= measured.range.lo[a] && measured.range.hi[a] <= bound.range.hi[a], "step {step}, axis {a}: {measured:?} outside {bound:?}");
             }
             assert!(measured.largest2 <= bound.largest2, "step {step}");
         }
