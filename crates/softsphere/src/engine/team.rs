@@ -10,8 +10,8 @@
 //!
 //! A region is a list of items. Member k first takes the k-th contiguous block of them (the same rows on the same
 //! core at every step: their data stay in its cache), then any item no member has begun: a member the system has
-//! descheduled (more runnable threads than cores) delays a region only by the item it is in, not by its whole
-//! share. Results do not depend on who computed what: each item's result is kept in its place, and the caller
+//! descheduled (more runnable threads than cores) delays a region only by the item it is in (or the moment it
+//! takes to look at the region), not by its whole share. Results do not depend on who computed what: each item's result is kept in its place, and the caller
 //! combines them in order.
 
 use std::any::Any;
@@ -94,6 +94,7 @@ pub struct Team {
     members: usize,
     shared: Arc<Shared>,
     busy: AtomicBool,
+    pid: u32,
     handles: Vec<JoinHandle<()>>,
 }
 
@@ -162,7 +163,16 @@ impl<T: Send, U: Send> Items<T, U> {
         match panic::catch_unwind(AssertUnwindSafe(|| f(item))) {
             Ok(result) => *lock(&self.outputs[i]) = Some(result),
             Err(payload) => {
-                lock(&self.panic).get_or_insert(payload);
+                let mut first = lock(&self.panic);
+                if first.is_none() {
+                    *first = Some(payload);
+                } else {
+                    drop(first);
+                    // Only the first is raised; a payload's Drop may itself panic, which must not unwind from here.
+                    if let Err(p) = panic::catch_unwind(AssertUnwindSafe(move || drop(payload))) {
+                        std::mem::forget(p);
+                    }
+                }
             }
         }
         self.finished.fetch_add(1, Ordering::Release);
@@ -199,7 +209,7 @@ impl Team {
             lock: Mutex::new(()),
             wake: Condvar::new(),
         });
-        let mut team = Team { members, shared, busy: AtomicBool::new(false), handles: Vec::new() };
+        let mut team = Team { members, shared, busy: AtomicBool::new(false), pid: std::process::id(), handles: Vec::new() };
         for member in 1..members {
             let shared = team.shared.clone();
             // On an error the team made so far is dropped, which stops its threads.
@@ -214,9 +224,11 @@ impl Team {
     }
 
     /// `f` applied to each item, in parallel, the results in item order (see the module's notes for who takes
-    /// which). A panic in `f` is raised here once every item has ended.
+    /// which). A panic in `f` is raised here, on the team once every item has ended (serially: at once). In a
+    /// process forked from the one that made the team (Python's multiprocessing), whose copy has no members, the
+    /// items run serially on the caller.
     pub fn map<T: Send, U: Send, F: Fn(T) -> U + Sync>(&self, items: Vec<T>, f: F) -> Vec<U> {
-        if self.members == 1 || items.len() <= 1 || self.busy.compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed).is_err() {
+        if self.members == 1 || items.len() <= 1 || self.pid != std::process::id() || self.busy.compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed).is_err() {
             return items.into_iter().map(f).collect();
         }
         let items = Items::new(items, self.members);
@@ -253,6 +265,7 @@ impl Team {
             let _guard = lock(&s.lock);
             s.wake.notify_all();
         }
+        let abort = AbortOnUnwind;
         job(0);
         let mut wait = Waiter::new();
         while !finished() {
@@ -265,12 +278,14 @@ impl Team {
         }
         // SAFETY: the region is closed and empty; the pointer must not outlive it.
         unsafe { *s.job.get() = None };
+        std::mem::forget(abort);
     }
 }
 
 impl Drop for Team {
     fn drop(&mut self) {
-        if self.handles.is_empty() {
+        if self.handles.is_empty() || self.pid != std::process::id() {
+            std::mem::forget(std::mem::take(&mut self.handles)); // forked child: the members are not ours
             return;
         }
         let s = &*self.shared;
@@ -297,7 +312,9 @@ fn member_loop(s: &Shared, member: usize) {
         if !s.closed.load(Ordering::SeqCst) {
             // SAFETY: the region is open and counts us inside: the caller keeps the job alive until we leave.
             let job = unsafe { &*(*s.job.get()).expect("an open region has a job") };
+            let abort = AbortOnUnwind;
             job(member);
+            std::mem::forget(abort);
         }
         s.inside.fetch_sub(1, Ordering::SeqCst);
     }
@@ -389,6 +406,32 @@ mod tests {
     }
 
     #[test]
+    fn a_second_panic_whose_payload_panics_when_dropped_is_contained() {
+        struct Bomb;
+        impl Drop for Bomb {
+            fn drop(&mut self) {
+                if !std::thread::panicking() {
+                    panic!("a payload that panics when dropped");
+                }
+            }
+        }
+        let team = Team::with_threads(2).unwrap();
+        let result = panic::catch_unwind(AssertUnwindSafe(|| {
+            team.map((0..4).collect(), |k: usize| {
+                if k % 2 == 0 {
+                    panic::panic_any(Bomb);
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            })
+        }));
+        // The first payload comes back; the second was dropped inside the team, its panic contained. (Forgotten
+        // here: dropping a Bomb outside a panic panics.)
+        assert!(result.is_err());
+        std::mem::forget(result);
+        assert_eq!(team.map(vec![1, 2, 3], |x| x + 1), vec![2, 3, 4]);
+    }
+
+    #[test]
     fn a_panicking_item_is_raised_after_all_items_end() {
         let team = Team::with_threads(2).unwrap();
         let finished = AtomicUsize::new(0);
@@ -405,5 +448,14 @@ mod tests {
         assert_eq!(finished.load(Ordering::SeqCst), 5);
         // The team still works, and the panic does not surface again.
         assert_eq!(team.map(vec![1, 2, 3], |x| x * 3), vec![3, 6, 9]);
+    }
+}
+
+/// Aborts if dropped: armed where an unwind would leave a region open with a job that no longer exists (items
+/// catch their panics, so only a bug in this file can fire it).
+struct AbortOnUnwind;
+impl Drop for AbortOnUnwind {
+    fn drop(&mut self) {
+        std::process::abort();
     }
 }
