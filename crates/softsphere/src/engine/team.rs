@@ -11,8 +11,8 @@
 //! A region is a list of items. Member k first takes the k-th contiguous block of them (the same rows on the same
 //! core at every step: their data stay in its cache), then any item no member has begun: a member the system has
 //! descheduled (more runnable threads than cores) delays a region only by the item it is in (or the moment it
-//! takes to look at the region), not by its whole share. Results do not depend on who computed what: each item's result is kept in its place, and the caller
-//! combines them in order.
+//! takes to look at the region), not by its whole share. Results do not depend on who computed what: each item's
+//! result is kept in its place, and the caller combines them in order.
 
 use std::any::Any;
 use std::cell::UnsafeCell;
@@ -94,6 +94,7 @@ pub struct Team {
     members: usize,
     shared: Arc<Shared>,
     busy: AtomicBool,
+    /// The process that started the members (a forked child has none of them).
     pid: u32,
     handles: Vec<JoinHandle<()>>,
 }
