@@ -349,20 +349,30 @@ impl<'a, R: Copy> InPlace<'a, R> {
         &self.ring[at]
     }
 
-    /// Appends a new record.
+    /// Where the next new record goes, or None once the new records have used up the room (they go to the
+    /// overflow from then on). The next position is free while the new records and the unread old ones fill less
+    /// than the ring, and nothing has overflowed yet (what overflowed comes after it).
     #[inline(always)]
-    pub fn push(&mut self, record: R) {
-        // The next position is free while the new records and the unread old ones fill less than the ring (the
-        // new ones have not used up the room), and nothing has overflowed yet (what overflowed comes after it).
+    fn next_slot(&mut self) -> Option<usize> {
         if self.written + self.unread < self.ring.len() && self.overflow.is_empty() {
-            self.ring[self.write_at] = record;
+            let at = self.write_at;
             self.written += 1;
             self.write_at += 1;
             if self.write_at == self.ring.len() {
                 self.write_at = 0;
             }
+            Some(at)
         } else {
-            self.push_past_room(record);
+            None
+        }
+    }
+
+    /// Appends a new record.
+    #[inline(always)]
+    pub fn push(&mut self, record: R) {
+        match self.next_slot() {
+            Some(at) => self.ring[at] = record,
+            None => self.push_past_room(record),
         }
     }
 
@@ -383,15 +393,9 @@ impl<R: Record> InPlace<'_, R> {
     /// Appends the record of the state `c`, written field by field into its place (see `Record::assign`).
     #[inline(always)]
     pub fn push_state(&mut self, c: &ContactState) {
-        if self.written + self.unread < self.ring.len() && self.overflow.is_empty() {
-            self.ring[self.write_at].assign(c);
-            self.written += 1;
-            self.write_at += 1;
-            if self.write_at == self.ring.len() {
-                self.write_at = 0;
-            }
-        } else {
-            self.push_past_room(R::from_state(c));
+        match self.next_slot() {
+            Some(at) => self.ring[at].assign(c),
+            None => self.push_past_room(R::from_state(c)),
         }
     }
 }
